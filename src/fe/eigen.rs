@@ -11,8 +11,8 @@
 //! [`krylov_schur_lowest`] (symmetric operator L⁻¹PMPᵀL⁻ᵀ, single shift below the spectrum)
 //! for comparison: it agrees to 1e-11 but needs a Krylov space of 2× the wanted modes and has
 //! no count check (measurements in `examples/fe_bench.rs`). Complex: the first-order state matrix A = [[0, ω₀I], [−M⁻¹K/ω₀, −M⁻¹C]] (state
-//! [x; ẋ/ω₀], so A's eigenvalues λ are the physical ones, ω₀ only scales) through faer's dense
-//! `eigen()`; per mode the effective damping ratio ζ = −2·Re(λ)/|Im(λ)| and the unstable flag
+//! [x; ẋ/ω₀], so A's eigenvalues λ are the physical ones, ω₀ only scales) through [`general_eigen`]
+//! (faer, unblocked QR: the blocked default can hang); per mode the effective damping ratio ζ = −2·Re(λ)/|Im(λ)| and the unstable flag
 //! ζ < −1e-5. Units: ω rad/s, f Hz, λ 1/s.
 
 // Dense element and small-matrix kernels read most clearly with explicit indices.
@@ -22,7 +22,7 @@ use super::assemble::{combine, mul_vec};
 use super::FeError;
 use faer::linalg::solvers::Solve;
 use faer::sparse::SparseColMat;
-use faer::{Mat, MatRef, Par, Side};
+use faer::{c64, Mat, MatRef, Par, Side};
 
 /// Threshold on ζ below which a mode is flagged unstable.
 pub const UNSTABLE_ZETA: f64 = -1e-5;
@@ -90,6 +90,128 @@ pub fn symmetric_eigen(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), FeErr
     })?;
     let sv = s.column_vector();
     Ok(((0..n).map(|i| sv[i]).collect(), u))
+}
+
+/// Eigenvalues and, with `vectors`, right eigenvectors (unit 2-norm columns; else n × 0) of a
+/// real non-symmetric matrix, by faer's Hessenberg reduction and **unblocked** QR (`lahqr`:
+/// exceptional shifts, bounded iteration count). Two faer 0.24.4 defects rule out the defaults
+/// (both measured on the 1006 × 1006 coarse state matrix of the demo line's tangent
+/// short-sleeper section, whose left–right symmetry gives 139 eigenvalue pairs repeated to
+/// 1e-9): the blocked multishift QR never returns (its aggressive-early-deflation reordering
+/// loop spins), and the real-Schur eigenvector back-substitution returns vectors with
+/// ‖Au − λu‖ up to 6e-5·‖A‖ for repeated eigenvalues (LAPACK `dgeev`: 3e-13·‖A‖). The
+/// complex Schur form gives 1.5e-14·‖A‖ on the same matrix, so vectors come from the complex
+/// path (3.5 s there), eigenvalues alone from the real one (1.5 s). faer discards the QR's
+/// non-convergence flag, so every pair is checked: ‖Au − λu‖ ≤ 1e-10·‖A‖_F, else
+/// `NoConvergence`.
+pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat<c64>), FeError> {
+    use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
+    const PLACE: &str = "eigen::general_eigen";
+    let n = a.nrows();
+    check_square(PLACE, "A", a, n)?;
+    if let Some((i, j)) = (0..n)
+        .flat_map(|j| (0..n).map(move |i| (i, j)))
+        .find(|&(i, j)| !a[(i, j)].is_finite())
+    {
+        return Err(FeError::BadParameter {
+            place: PLACE,
+            name: "matrix entry",
+            value: a[(i, j)],
+            allowed: "finite",
+        });
+    }
+    let failed = |why: String| FeError::NoConvergence {
+        place: PLACE,
+        why: format!("{n}x{n} dense eigen: {why}"),
+    };
+    let stack = |req| faer::dyn_stack::MemBuffer::new(req);
+    if !vectors {
+        let mut params = <EvdParams as faer::Auto<f64>>::auto();
+        params.schur.blocking_threshold = usize::MAX;
+        let spec = faer::Spec::new(params);
+        let mut s_re = faer::diag::Diag::<f64>::zeros(n);
+        let mut s_im = faer::diag::Diag::<f64>::zeros(n);
+        let req = evd::evd_scratch::<f64>(
+            n,
+            ComputeEigenvectors::No,
+            ComputeEigenvectors::No,
+            Par::Seq,
+            spec,
+        );
+        let mut buf = stack(req);
+        evd::evd_real(
+            a,
+            s_re.as_mut(),
+            s_im.as_mut(),
+            None,
+            None,
+            Par::Seq,
+            faer::dyn_stack::MemStack::new(&mut buf),
+            spec,
+        )
+        .map_err(|e| failed(format!("{e:?}")))?;
+        let (re, im) = (s_re.column_vector(), s_im.column_vector());
+        let lambda: Vec<c64> = (0..n).map(|i| c64::new(re[i], im[i])).collect();
+        if lambda
+            .iter()
+            .any(|z| !(z.re.is_finite() && z.im.is_finite()))
+        {
+            return Err(failed("non-finite eigenvalue".into()));
+        }
+        return Ok((lambda, Mat::zeros(n, 0)));
+    }
+    let ac = Mat::<c64>::from_fn(n, n, |i, j| c64::new(a[(i, j)], 0.0));
+    let mut params = <EvdParams as faer::Auto<c64>>::auto();
+    params.schur.blocking_threshold = usize::MAX;
+    let spec = faer::Spec::new(params);
+    let mut s = faer::diag::Diag::<c64>::zeros(n);
+    let mut v = Mat::<c64>::zeros(n, n);
+    let req = evd::evd_scratch::<c64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        Par::Seq,
+        spec,
+    );
+    let mut buf = stack(req);
+    evd::evd_cplx(
+        ac.as_ref(),
+        s.as_mut(),
+        None,
+        Some(v.as_mut()),
+        Par::Seq,
+        faer::dyn_stack::MemStack::new(&mut buf),
+        spec,
+    )
+    .map_err(|e| failed(format!("{e:?}")))?;
+    let sv = s.column_vector();
+    let lambda: Vec<c64> = (0..n).map(|i| sv[i]).collect();
+    for k in 0..n {
+        let norm = (0..n).map(|i| v[(i, k)].norm_sqr()).sum::<f64>().sqrt();
+        if !(norm > 0.0 && norm.is_finite() && lambda[k].re.is_finite() && lambda[k].im.is_finite())
+        {
+            return Err(failed(format!("eigenpair {k} is zero or not finite")));
+        }
+        for i in 0..n {
+            v[(i, k)] /= norm;
+        }
+    }
+    // Residual check (the QR's own non-convergence flag is discarded by faer).
+    let a_norm = a.norm_l2().max(1e-300);
+    let av = &ac * &v;
+    for k in 0..n {
+        let r = (0..n)
+            .map(|i| (av[(i, k)] - lambda[k] * v[(i, k)]).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        if !(r <= 1e-10 * a_norm) {
+            return Err(failed(format!(
+                "pair {k} (λ = {:.6e}{:+.6e}i) has residual {r:.1e} for ‖A‖ {a_norm:.1e}",
+                lambda[k].re, lambda[k].im
+            )));
+        }
+    }
+    Ok((lambda, v))
 }
 
 /// The `n_modes` modes of K φ = ω² M φ nearest the shift `sigma` (rad²/s²), dense: with
@@ -1051,10 +1173,7 @@ pub fn state_space_modes(
         (false, true) => -mk[(i - n, j)] / omega0,
         (false, false) => mc.as_ref().map_or(0.0, |c| -c[(i - n, j - n)]),
     });
-    let ev = a.eigenvalues().map_err(|e| FeError::NoConvergence {
-        place: "eigen::state_space_modes",
-        why: format!("{e:?}"),
-    })?;
+    let (ev, _) = general_eigen(a.as_ref(), false)?;
     let mut out: Vec<ComplexMode> = Vec::new();
     let scale = ev
         .iter()
@@ -1073,6 +1192,97 @@ pub fn state_space_modes(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two identical, uncoupled fixed–fixed spring–mass chains (m = 1, k, N masses each) with
+    /// stiffness-proportional damping C = βK: every eigenvalue is double, the structure of a
+    /// left–right symmetric track. Closed form per chain mode j: ω_j² = 2k(1 − cos(jπ/(N+1))),
+    /// λ = −βω²/2 ± iω√(1 − (βω/2)²). All 4N eigenvalues must match and every returned vector
+    /// must satisfy A u = λ u to 1e-12·‖A‖ (faer's default real path leaves ~1e-5 here).
+    #[test]
+    fn general_eigen_repeated_eigenvalues_closed_form_and_residuals() {
+        let (n_chain, k, beta) = (60usize, 4.0e6, 2.0e-5);
+        let n = 2 * n_chain;
+        let mut kk = Mat::<f64>::zeros(n, n);
+        for c in 0..2 {
+            let o = c * n_chain;
+            for i in 0..n_chain {
+                kk[(o + i, o + i)] = 2.0 * k;
+                if i + 1 < n_chain {
+                    kk[(o + i, o + i + 1)] = -k;
+                    kk[(o + i + 1, o + i)] = -k;
+                }
+            }
+        }
+        let w0 = (2.0 * k).sqrt();
+        let a = Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+            (true, true) => 0.0,
+            (true, false) => {
+                if j - n == i {
+                    w0
+                } else {
+                    0.0
+                }
+            }
+            (false, true) => -kk[(i - n, j)] / w0,
+            (false, false) => -beta * kk[(i - n, j - n)],
+        });
+        let (lambda, v) = general_eigen(a.as_ref(), true).unwrap();
+        assert_eq!(lambda.len(), 2 * n);
+        let mut expected: Vec<c64> = Vec::new();
+        for j in 1..=n_chain {
+            let w2 =
+                2.0 * k * (1.0 - (j as f64 * std::f64::consts::PI / (n_chain as f64 + 1.0)).cos());
+            let w = w2.sqrt();
+            let re = -beta * w2 / 2.0;
+            let im = w * (1.0 - (beta * w / 2.0).powi(2)).sqrt();
+            for _ in 0..2 {
+                expected.push(c64::new(re, im));
+                expected.push(c64::new(re, -im));
+            }
+        }
+        let key = |z: &c64| (z.im, z.re);
+        let mut got = lambda.clone();
+        got.sort_by(|x, y| key(x).partial_cmp(&key(y)).unwrap());
+        expected.sort_by(|x, y| key(x).partial_cmp(&key(y)).unwrap());
+        let scale = expected.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        for (g, e) in got.iter().zip(&expected) {
+            assert!(
+                (g - e).norm() < 1e-10 * scale,
+                "eigenvalue {g} vs closed form {e}"
+            );
+        }
+        let a_norm = a.norm_l2();
+        let ac = Mat::<c64>::from_fn(2 * n, 2 * n, |i, j| c64::new(a[(i, j)], 0.0));
+        let av = &ac * &v;
+        for c in 0..2 * n {
+            let r = (0..2 * n)
+                .map(|i| (av[(i, c)] - lambda[c] * v[(i, c)]).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            assert!(
+                r < 1e-12 * a_norm,
+                "pair {c}: residual {r:e}, ‖A‖ {a_norm:e}"
+            );
+        }
+        // Eigenvalues alone (real path) agree as well.
+        let (only, _) = general_eigen(a.as_ref(), false).unwrap();
+        let mut only = only;
+        only.sort_by(|x, y| key(x).partial_cmp(&key(y)).unwrap());
+        for (g, e) in only.iter().zip(&expected) {
+            assert!(
+                (g - e).norm() < 1e-10 * scale,
+                "eigenvalue {g} vs closed form {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn general_eigen_rejects_non_finite_entries() {
+        let mut a = Mat::<f64>::identity(3, 3);
+        a[(1, 2)] = f64::NAN;
+        let e = general_eigen(a.as_ref(), true).unwrap_err().to_string();
+        assert!(e.contains("finite"), "{e}");
+    }
 
     #[test]
     fn damped_oscillator_zeta_matches_definition() {

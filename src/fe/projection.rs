@@ -246,11 +246,7 @@ impl<G: Copy + Eq> Projection<G> {
     ) -> Result<Vec<ProjectedMode>, FeError> {
         let a = self.state_matrix(weights, damping_scale)?;
         let r = self.n_modes();
-        let evd = a.eigen().map_err(|e| FeError::NoConvergence {
-            place: "projection::solve_case",
-            why: format!("dense eigen of the {}x{} state matrix: {e:?}", 2 * r, 2 * r),
-        })?;
-        let (s, u) = (evd.S().column_vector(), evd.U());
+        let (s, u) = super::eigen::general_eigen(a.as_ref(), true)?;
         let scale = (0..2 * r)
             .map(|i| s[i].re.abs().max(s[i].im.abs()))
             .fold(0.0, f64::max)
