@@ -41,7 +41,7 @@ enum Command {
         no_record: bool,
         /// FE mode matching: `auto` computes (or loads from the cache) the sections' mode
         /// tables at start; `off` skips it (matched_mode stays null).
-        #[arg(long, default_value = "off", value_parser = ["auto", "off"])]
+        #[arg(long, default_value = "auto", value_parser = ["auto", "off"])]
         modes: String,
         /// Damping input of the FE model: full | none | scale=<factor>.
         #[arg(long, default_value = "full")]

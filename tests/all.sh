@@ -114,13 +114,19 @@ replay_mcap() {
     if [ -f "$bag" ] && [ -f "$line" ]; then
         local out="$ROOT/out/all-sh-replay"
         rm -rf "$out"
-        # The README's main job without FE mode matching (CI time: the tables of the demo's
-        # five track forms take minutes; the FE path is tested in tests/it/fe_model.rs).
+        # The README's main job with FE mode matching on the coarse mesh (CI time: about
+        # 2.5 min for the demo's five models on 2 cores, the default mesh takes 7 min) and a
+        # fresh cache, so the tables are computed, not read.
+        rm -rf "$ROOT/out/all-sh-fe-cache"
         cargo run --release --quiet --bin corrmon -- replay "$bag" --line "$line" --out "$out" \
-            --modes off || return 1
+            --mesh coarse --cache "$ROOT/out/all-sh-fe-cache" || return 1
         [ -s "$out/run.mcap" ] || { echo "corrmon replay wrote no $out/run.mcap"; return 1; }
         export CORRMON_RUN_MCAP="$out/run.mcap"
         echo "CORRMON_RUN_MCAP=$CORRMON_RUN_MCAP"
+        if [ "$bag" = bags/demo.mcap ]; then
+            export CORRMON_DEMO_OUT="$out"
+            echo "CORRMON_DEMO_OUT=$CORRMON_DEMO_OUT (tests/python/test_demo_modes.py)"
+        fi
     elif [ "${CORRMON_REQUIRE_RUN_MCAP:-1}" = 1 ]; then
         echo "no replay inputs ($bag, $line) and CORRMON_REQUIRE_RUN_MCAP=1"
         return 1

@@ -256,6 +256,9 @@ fn replay_cli(bag: &Path, line: &Path, out: &Path) -> (i32, String, String) {
         line.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        // Damaged-input handling is the subject here; the FE path has its own tests.
+        "--modes",
+        "off",
     ])
 }
 
