@@ -462,7 +462,9 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
     } else {
         None
     };
-    // Distinct models in parallel (one thread per core; each model is single-threaded).
+    // Distinct models in parallel (one thread per core; each model is single-threaded: faer's
+    // dense kernels would otherwise fan out on rayon as well).
+    faer::set_global_parallelism(faer::Par::Seq);
     let jobs: Vec<(&String, &Vec<usize>)> = groups.iter().collect();
     let n_threads = std::thread::available_parallelism()
         .map(|n| n.get())

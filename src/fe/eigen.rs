@@ -4,9 +4,9 @@
 //! large ones. Production for large models: [`modes_below`], all modes below a frequency by
 //! spectrum slicing — Sturm counts from the inertia of sparse LDLᵀ factorisations of K − σM
 //! (faer's supernodal/simplicial LDLᵀ, AMD ordering, one symbolic analysis for every shift),
-//! then per slice shift-invert Lanczos in the M inner product at the slice centre, restarted with
-//! deflation until the slice's Sturm count is met (finds repeated eigenvalues of symmetric
-//! models); a missing mode is a `NoConvergence` error naming the slice. faer's matrix-free
+//! then per slice shift-invert block Krylov (block Lanczos, 8 vectors per block, full
+//! reorthogonalisation) in the M inner product at the slice centre, restarted with deflation
+//! until the slice's Sturm count is met (finds repeated eigenvalues of symmetric models); a missing mode is a `NoConvergence` error naming the slice. faer's matrix-free
 //! Krylov–Schur (`matrix_free::eigen::partial_self_adjoint_eigen`) is wrapped in
 //! [`krylov_schur_lowest`] (symmetric operator L⁻¹PMPᵀL⁻ᵀ, single shift below the spectrum)
 //! for comparison: it agrees to 1e-11 but needs a Krylov space of 2× the wanted modes and has
@@ -204,7 +204,7 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
             .map(|i| (av[(i, k)] - lambda[k] * v[(i, k)]).norm_sqr())
             .sum::<f64>()
             .sqrt();
-        if !(r <= 1e-10 * a_norm) {
+        if r.is_nan() || r > 1e-10 * a_norm {
             return Err(failed(format!(
                 "pair {k} (λ = {:.6e}{:+.6e}i) has residual {r:.1e} for ‖A‖ {a_norm:.1e}",
                 lambda[k].re, lambda[k].im
@@ -739,6 +739,243 @@ fn si_lanczos(
     }
 }
 
+/// Block shift-invert Krylov (block Lanczos with full reorthogonalisation) in the M inner
+/// product for the `nev` eigenpairs nearest `f.sigma`, deflated against `locked`: every step
+/// solves (K − σM) W = M Q_j for a block of `block` vectors at once (faer's supernodal
+/// triangular solves are memory-bound for one vector: measured 18 ms per vector alone, 4.2 ms
+/// in blocks of 8 on a 40k-DOF section model, `examples/rhs_bench.rs`). The Gram–Schmidt
+/// coefficients (twice, M inner product) form the projected matrix T = Qᵀ M Op Q; Ritz pairs
+/// (θ, Q s) converge when ‖R_{k+1} s_k‖ ≤ tol·|θ| (the block residual of the Krylov
+/// relation). Returns (ω² = σ + 1/θ, shapes), unsorted, converged pairs only.
+fn si_block_krylov(
+    m: &SparseColMat<usize, f64>,
+    f: &ShiftedFactor<'_>,
+    nev: usize,
+    locked: MatRef<'_, f64>,
+    tol: f64,
+    seed: u64,
+    block: usize,
+) -> Result<(Vec<f64>, Mat<f64>), FeError> {
+    const PLACE: &str = "eigen::si_block_krylov";
+    let n = m.nrows();
+    let room = n.saturating_sub(locked.ncols());
+    let nev = nev.min(room);
+    if nev == 0 {
+        return Ok((vec![], Mat::zeros(n, 0)));
+    }
+    let b = block.clamp(1, nev);
+    let max_cols = room - room % b;
+    if max_cols == 0 {
+        return Err(FeError::NoConvergence {
+            place: PLACE,
+            why: format!("no room for a block of {b} vectors"),
+        });
+    }
+    let mut cap = (2 * nev + 2 * b).min(max_cols);
+    cap -= cap % b;
+    let mut q = Mat::<f64>::zeros(n, cap);
+    let mut mq = Mat::<f64>::zeros(n, cap);
+    let mut h = Mat::<f64>::zeros(cap + b, cap);
+    let mut mlocked = Mat::<f64>::zeros(n, locked.ncols());
+    let mut tmp = vec![0.0; n];
+    let mut mul_m = |src: faer::ColRef<'_, f64>, dst: faer::ColMut<'_, f64>| {
+        let x: Vec<f64> = src.iter().copied().collect();
+        mul_vec(m, &x, &mut tmp);
+        let mut dst = dst;
+        dst.copy_from(faer::ColRef::from_slice(&tmp));
+    };
+    for c in 0..locked.ncols() {
+        mul_m(locked.col(c), mlocked.col_mut(c));
+    }
+    // M-orthonormalises the block `w` (n × b) against Q[:, ..cols] (coefficients added to
+    // `coef`, (cols) × b, when given) and `locked`, then within itself (modified Gram–Schmidt,
+    // twice); returns (orthonormal block, its M-image, R (b × b upper), deficient columns
+    // replaced by fresh random directions with a zero R column).
+    let mut fresh = 0u64;
+    let mut orthonormalise = |w: &mut Mat<f64>,
+                              q: MatRef<'_, f64>,
+                              mq: MatRef<'_, f64>,
+                              mut coef: Option<faer::MatMut<'_, f64>>,
+                              mul_m: &mut dyn FnMut(
+        faer::ColRef<'_, f64>,
+        faer::ColMut<'_, f64>,
+    )|
+     -> Result<(Mat<f64>, Mat<f64>), FeError> {
+        for _ in 0..2 {
+            if q.ncols() > 0 {
+                let c = mq.transpose() * &*w;
+                *w -= q * &c;
+                if let Some(cf) = coef.as_mut() {
+                    for jj in 0..c.ncols() {
+                        for ii in 0..c.nrows() {
+                            cf[(ii, jj)] += c[(ii, jj)];
+                        }
+                    }
+                }
+            }
+            if locked.ncols() > 0 {
+                let c = mlocked.transpose() * &*w;
+                *w -= locked * &c;
+            }
+        }
+        let bw = w.ncols();
+        // Within the block: Cholesky QR twice in the M inner product (one M product per
+        // column; W = Q R, G = WᵀMW = LLᵀ, Q = W L⁻ᵀ), unless W is nearly rank-deficient
+        // (κ(L) > 1e6), then modified Gram–Schmidt below.
+        let saved = w.clone();
+        let mut mw = Mat::<f64>::zeros(n, bw);
+        for c in 0..bw {
+            mul_m(w.col(c), mw.col_mut(c));
+        }
+        let mut r_tot = Mat::<f64>::identity(bw, bw);
+        let mut chol_ok = true;
+        for _ in 0..2 {
+            let g = w.transpose() * &mw;
+            let g = Mat::<f64>::from_fn(bw, bw, |i, k| 0.5 * (g[(i, k)] + g[(k, i)]));
+            let Ok(llt) = g.llt(Side::Lower) else {
+                chol_ok = false;
+                break;
+            };
+            let l = llt.L();
+            let d: Vec<f64> = (0..bw).map(|i| l[(i, i)]).collect();
+            let dmax = d.iter().cloned().fold(0.0, f64::max);
+            if !(d.iter().all(|x| x.is_finite() && *x > 1e-6 * dmax) && dmax > 0.0) {
+                chol_ok = false;
+                break;
+            }
+            let mut linv = Mat::<f64>::zeros(bw, bw);
+            faer::linalg::triangular_inverse::invert_lower_triangular(linv.as_mut(), l, Par::Seq);
+            *w = &*w * linv.transpose();
+            mw = &mw * linv.transpose();
+            r_tot = l.transpose() * &r_tot;
+        }
+        if chol_ok {
+            return Ok((r_tot, mw));
+        }
+        w.copy_from(&saved);
+        let mut r = Mat::<f64>::zeros(bw, bw);
+        for c in 0..bw {
+            let mut tries = 0;
+            loop {
+                let mut col = w.col(c).to_owned();
+                let mut mcol = Col::<f64>::zeros(n);
+                mul_m(col.as_ref(), mcol.as_mut());
+                let norm0 = (col.transpose() * &mcol).max(0.0).sqrt();
+                for _ in 0..2 {
+                    for p in 0..c {
+                        let d: f64 = mw.col(p).transpose() * &col;
+                        if tries == 0 {
+                            r[(p, c)] += d;
+                        }
+                        col -= w.col(p) * d;
+                    }
+                }
+                mul_m(col.as_ref(), mcol.as_mut());
+                let norm = (col.transpose() * &mcol).max(0.0).sqrt();
+                if norm > 1e-10 * norm0.max(f64::MIN_POSITIVE) && norm.is_finite() {
+                    if tries == 0 {
+                        r[(c, c)] = norm;
+                    }
+                    w.col_mut(c).copy_from(&col * (1.0 / norm));
+                    mw.col_mut(c).copy_from(&mcol * (1.0 / norm));
+                    break;
+                }
+                // Breakdown: an invariant direction; continue with a new random one, deflated.
+                tries += 1;
+                if tries > 3 {
+                    return Err(FeError::NoConvergence {
+                        place: PLACE,
+                        why: "cannot extend the Krylov basis (deflated space exhausted?)".into(),
+                    });
+                }
+                for p in 0..bw {
+                    r[(p, c)] = if p < c { r[(p, c)] } else { 0.0 };
+                }
+                fresh += 1;
+                let v = start_vector(n, seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(fresh)));
+                let mut nv = Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
+                for _ in 0..2 {
+                    if q.ncols() > 0 {
+                        let cc = mq.transpose() * &nv;
+                        nv -= q * &cc;
+                    }
+                    if locked.ncols() > 0 {
+                        let cc = mlocked.transpose() * &nv;
+                        nv -= locked * &cc;
+                    }
+                }
+                w.col_mut(c).copy_from(nv.col(0));
+            }
+        }
+        Ok((r, mw))
+    };
+    // Start block: random vectors through the operator once (range of (K − σM)⁻¹M).
+    let mut w = Mat::<f64>::zeros(n, b);
+    for c in 0..b {
+        let v = start_vector(n, seed.wrapping_add(c as u64 * 7919));
+        let mut mc = Col::<f64>::zeros(n);
+        mul_m(faer::ColRef::from_slice(&v), mc.as_mut());
+        w.col_mut(c).copy_from(&mc);
+    }
+    f.solve_in_place(w.as_mut());
+    let (_r0, mw0) = orthonormalise(&mut w, q.get(.., ..0), mq.get(.., ..0), None, &mut mul_m)?;
+    q.get_mut(.., 0..b).copy_from(&w);
+    mq.get_mut(.., 0..b).copy_from(&mw0);
+    let mut cols = b;
+    let first_check = (nev + nev / 2 + b).min(max_cols);
+    loop {
+        let j0 = cols - b;
+        // W = Op Q_j = (K − σM)⁻¹ M Q_j.
+        let mut w = mq.get(.., j0..cols).to_owned();
+        f.solve_in_place(w.as_mut());
+        let coef = h.get_mut(0..cols, j0..cols);
+        let (r, mw) = {
+            let (qv, mqv) = (q.get(.., ..cols), mq.get(.., ..cols));
+            orthonormalise(&mut w, qv, mqv, Some(coef), &mut mul_m)?
+        };
+        h.get_mut(cols..cols + b, j0..cols).copy_from(&r);
+        let full = cols + b > max_cols;
+        if cols >= first_check || full {
+            let t = Mat::<f64>::from_fn(cols, cols, |i, k| 0.5 * (h[(i, k)] + h[(k, i)]));
+            let (th, s) = symmetric_eigen(t.as_ref())?;
+            let mut order: Vec<usize> = (0..cols).collect();
+            order.sort_by(|&a, &b| th[b].abs().total_cmp(&th[a].abs()));
+            let want: Vec<usize> = order.into_iter().take(nev).collect();
+            // Residual of Ritz pair i: ‖R s_i[last block]‖ (Q M-orthonormal).
+            let resid = |i: usize| {
+                let mut acc = 0.0;
+                for a in 0..b {
+                    let mut v = 0.0;
+                    for c in 0..b {
+                        v += r[(a, c)] * s[(j0 + c, i)];
+                    }
+                    acc += v * v;
+                }
+                acc.sqrt()
+            };
+            let ok = |i: usize| resid(i) <= tol * th[i].abs();
+            let converged = want.len() == nev && want.iter().all(|&i| ok(i));
+            if converged || full {
+                let keep: Vec<usize> = want.into_iter().filter(|&i| ok(i)).collect();
+                let sm = Mat::<f64>::from_fn(cols, keep.len(), |rr, c| s[(rr, keep[c])]);
+                let shapes = q.get(.., ..cols) * &sm;
+                let omega2 = keep.iter().map(|&i| f.sigma + 1.0 / th[i]).collect();
+                return Ok((omega2, shapes));
+            }
+        }
+        if cols + b > cap {
+            cap = (cap + cap / 2 + b).min(max_cols);
+            cap -= cap % b;
+            q.resize_with(n, cap, |_, _| 0.0);
+            mq.resize_with(n, cap, |_, _| 0.0);
+            h.resize_with(cap + b, cap, |_, _| 0.0);
+        }
+        q.get_mut(.., cols..cols + b).copy_from(&w);
+        mq.get_mut(.., cols..cols + b).copy_from(&mw);
+        cols += b;
+    }
+}
+
 /// Options of [`modes_below`].
 #[derive(Debug, Clone, Copy)]
 pub struct SliceOptions {
@@ -750,15 +987,18 @@ pub struct SliceOptions {
     pub max_rounds: usize,
     /// Seed of the deterministic start vectors.
     pub seed: u64,
+    /// Block size of the shift-invert Krylov iteration (1: single-vector Lanczos).
+    pub block: usize,
 }
 
 impl Default for SliceOptions {
     fn default() -> Self {
         SliceOptions {
-            max_per_slice: 60,
+            max_per_slice: 120,
             tol: 1e-10,
             max_rounds: 4,
             seed: 0x5eed,
+            block: 8,
         }
     }
 }
@@ -778,8 +1018,11 @@ pub struct SliceStats {
 /// positive definite, both triangles stored): the Sturm count of K − ω²_max M (LDLᵀ inertia)
 /// gives their number; the interval [−10⁻⁴ω²_max, ω²_max) is bisected (more Sturm counts)
 /// into slices of at most `max_per_slice` modes; each slice is solved by shift-invert
-/// Lanczos at its centre, restarted with deflation until the slice's count is met (repeated
-/// eigenvalues of symmetric models need that). Shapes are M-orthonormal, ω² ascending.
+/// block Krylov (`block` > 1) or Lanczos (`block` = 1) at its centre, restarted with deflation
+/// until the slice's count is met (repeated eigenvalues of symmetric models need that).
+/// Shapes are M-orthonormal, ω² ascending. Defaults (block 8, slices ≤ 120 modes) measured
+/// with `examples/basis_bench.rs` against block 1 / slices ≤ 60 on the coarse Suzhou-like
+/// model: 19.8 s against 35.5 s CPU (1.8×), eigenvalues within 7e-6 relative.
 pub fn modes_below(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
@@ -859,14 +1102,20 @@ pub fn modes_below(
                     ),
                 });
             }
-            let (ev, vecs) = si_lanczos(
-                m,
-                &f,
-                count - w2.len(),
-                found.as_ref(),
-                opt.tol,
-                opt.seed.wrapping_add((si * 31 + rounds) as u64),
-            )?;
+            let seed = opt.seed.wrapping_add((si * 31 + rounds) as u64);
+            let (ev, vecs) = if opt.block <= 1 {
+                si_lanczos(m, &f, count - w2.len(), found.as_ref(), opt.tol, seed)?
+            } else {
+                si_block_krylov(
+                    m,
+                    &f,
+                    count - w2.len(),
+                    found.as_ref(),
+                    opt.tol,
+                    seed,
+                    opt.block,
+                )?
+            };
             stats.lanczos_runs += 1;
             rounds += 1;
             let inside: Vec<usize> = (0..ev.len()).filter(|&i| ev[i] >= a && ev[i] < b).collect();
@@ -1340,32 +1589,36 @@ mod tests {
                 "Sturm count at {f} Hz"
             );
         }
-        // Small slices force several shifts and deflated restarts on the repeated pairs.
-        let opt = SliceOptions {
-            max_per_slice: 7,
-            ..Default::default()
-        };
-        let (modes, stats) = modes_below(&k, &m, f_max, opt).unwrap();
-        assert!(stats.slices.len() >= 3, "{stats:?}");
-        assert!(n_dense >= 20, "test model too stiff: {n_dense} modes");
-        assert_eq!(modes.omega2.len(), n_dense);
-        for (a, b) in modes.omega2.iter().zip(&dense.omega2) {
-            assert!((a - b).abs() <= 1e-8 * b, "{a} vs {b}");
-        }
-        // M-orthonormal and K-diagonal.
-        let phi = &modes.shapes;
-        let g = phi.transpose() * &md * phi;
-        let h = phi.transpose() * &kd * phi;
-        for i in 0..g.nrows() {
-            for j in 0..g.ncols() {
-                let e = if i == j { 1.0 } else { 0.0 };
-                assert!(
-                    (g[(i, j)] - e).abs() < 1e-8,
-                    "M-orth {i} {j}: {}",
-                    g[(i, j)]
-                );
-                let ke = if i == j { modes.omega2[i] } else { 0.0 };
-                assert!((h[(i, j)] - ke).abs() < 1e-7 * modes.omega2[n_dense - 1]);
+        // Single-vector Lanczos (block 1) and block Krylov (2, 3, 7 vectors per block).
+        for block in [1, 2, 3, 7] {
+            // Small slices force several shifts and deflated restarts on the repeated pairs.
+            let opt = SliceOptions {
+                max_per_slice: 7,
+                block,
+                ..Default::default()
+            };
+            let (modes, stats) = modes_below(&k, &m, f_max, opt).unwrap();
+            assert!(stats.slices.len() >= 3, "{stats:?}");
+            assert!(n_dense >= 20, "test model too stiff: {n_dense} modes");
+            assert_eq!(modes.omega2.len(), n_dense);
+            for (a, b) in modes.omega2.iter().zip(&dense.omega2) {
+                assert!((a - b).abs() <= 1e-8 * b, "{a} vs {b}");
+            }
+            // M-orthonormal and K-diagonal.
+            let phi = &modes.shapes;
+            let g = phi.transpose() * &md * phi;
+            let h = phi.transpose() * &kd * phi;
+            for i in 0..g.nrows() {
+                for j in 0..g.ncols() {
+                    let e = if i == j { 1.0 } else { 0.0 };
+                    assert!(
+                        (g[(i, j)] - e).abs() < 1e-8,
+                        "M-orth {i} {j}: {}",
+                        g[(i, j)]
+                    );
+                    let ke = if i == j { modes.omega2[i] } else { 0.0 };
+                    assert!((h[(i, j)] - ke).abs() < 1e-7 * modes.omega2[n_dense - 1]);
+                }
             }
         }
     }

@@ -1,0 +1,82 @@
+//! Benchmark of the symmetric basis step (`fe::eigen::modes_below`) on a coupled section model
+//! (Suzhou-like SSFST floating slab, R 350 m): single-vector shift-invert Lanczos (block 1)
+//! against block Krylov, same run, CPU seconds; the eigenvalues of every run are compared with
+//! the first. `cargo run --release --example basis_bench -- [coarse|default] [BLOCK:PER_SLICE ...]`.
+use corrmon::config::{Libraries, Side};
+use corrmon::fe::eigen::{modes_below, SliceOptions};
+use corrmon::fe::model::{build_model, ModelOptions, SectionInputs};
+
+fn cpu() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mesh = args.first().cloned().unwrap_or_else(|| "coarse".into());
+    // Each run "BLOCK:PER_SLICE" (block size, largest slice).
+    let specs: Vec<String> = if args.len() > 1 {
+        args[1..].to_vec()
+    } else {
+        vec!["1:60".into(), "8:120".into()]
+    };
+    let runs: Vec<(usize, usize)> = specs
+        .iter()
+        .map(|a| {
+            let (b, p) = a.split_once(':').expect("BLOCK:PER_SLICE");
+            (b.parse().expect("block"), p.parse().expect("per slice"))
+        })
+        .collect();
+    faer::set_global_parallelism(faer::Par::Seq);
+    let opts = if mesh == "default" {
+        ModelOptions::default()
+    } else {
+        ModelOptions::coarse()
+    };
+    let libs = Libraries::builtin().expect("libraries");
+    let form = libs.track_forms.forms["ssfst_dtvi2"].clone();
+    let vehicle = libs.vehicles.vehicles["metro_b"].clone();
+    let inputs = SectionInputs {
+        track_form: &form,
+        vehicle: &vehicle,
+        curve: Some((350.0, Side::Right)),
+        superelevation_m: 0.12,
+        speed_mps: 50.0 / 3.6,
+    };
+    let model = build_model(&inputs, &opts).expect("model");
+    println!(
+        "{mesh} mesh: {} DOF, modes below {} Hz",
+        model.n_dof, opts.basis_max_hz
+    );
+    let mut first: Option<Vec<f64>> = None;
+    let mut t1 = None;
+    for (b, per) in runs {
+        let o = SliceOptions {
+            block: b,
+            max_per_slice: per,
+            ..Default::default()
+        };
+        let t = cpu();
+        let (modes, stats) = modes_below(&model.k0, &model.m, opts.basis_max_hz, o).expect("basis");
+        let dt = cpu() - t;
+        let base = *t1.get_or_insert(dt);
+        let dev = first.as_ref().map_or(0.0, |f: &Vec<f64>| {
+            f.iter()
+                .zip(&modes.omega2)
+                .map(|(a, b)| ((a - b) / a.abs().max(1.0)).abs())
+                .fold(0.0, f64::max)
+        });
+        println!(
+            "block {b:2}, slices <= {per:3}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, max rel. ω² deviation {dev:.1e}",
+            dt,
+            base / dt,
+            modes.omega2.len(),
+            stats.factorisations,
+            stats.lanczos_runs
+        );
+        first.get_or_insert(modes.omega2.clone());
+    }
+}
