@@ -115,7 +115,7 @@ replay_mcap() {
         local out="$ROOT/out/all-sh-replay"
         rm -rf "$out"
         # The README's main job with FE mode matching on the coarse mesh (CI time: about
-        # 2.5 min for the demo's five models on 2 cores, the default mesh takes 7 min) and a
+        # 80 s for the demo's five models on 2 cores, the default mesh takes 4 min) and a
         # fresh cache, so the tables are computed, not read.
         rm -rf "$ROOT/out/all-sh-fe-cache"
         cargo run --release --quiet --bin corrmon -- replay "$bag" --line "$line" --out "$out" \
