@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # FE eigen-solver benchmark (issue 3): faer (examples/fe_bench.rs) and scipy (benches/fe_scipy.py)
 # on the same exported matrices, same run, one core each (faer Par::Seq; BLAS threads = 1).
-# Usage: benches/fe_bench.sh [OUT_DIR] [bays]
+# Usage: benches/fe_bench.sh [OUT_DIR] [bays | suzhou | suzhou-coarse]  (suzhou: the real
+# coupled section model of the README field table; default: the 20-bay rails-on-supports model)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-target/fe_bench}"

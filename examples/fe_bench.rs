@@ -6,7 +6,8 @@
 //! step; compares faer's Krylov–Schur (`krylov_schur_lowest`) on the lowest modes; exports K, M
 //! (free DOFs) and the reduced state matrix A as Matrix Market, plus `meta.txt` with σ and the
 //! timings, for `benches/fe_scipy.py`. All faer calls run single-threaded (`Par::Seq`, global
-//! parallelism set to Seq). Usage: `cargo run --release --example fe_bench -- OUT_DIR [bays]`.
+//! parallelism set to Seq). Usage: `cargo run --release --example fe_bench -- OUT_DIR [bays | suzhou | suzhou-coarse]`
+//! (`suzhou`: the real coupled section model of the README field table instead).
 
 use corrmon::fe::assemble::{self as asm, from_triplets, Reduction};
 use corrmon::fe::eigen::{self, SliceOptions};
@@ -185,15 +186,85 @@ pub fn rails_on_supports(bays: usize) -> Result<BenchModel, FeError> {
     })
 }
 
+/// The real coupled wheelset–track model of the Suzhou floating-slab case (SSFST DTVI2, R 350 m
+/// right curve, 120 mm cant, 50 km/h, metro B; `fe::model::build_model`), `coarse` or default
+/// mesh; groups 0 left rail, 1 right rail, 2 support, 3 wheelset; the friction weights of the
+/// case μ 0.4 with both wheels saturated laterally (creep direction derived), as
+/// `SectionSolver::weights` computes them.
+fn suzhou(coarse: bool) -> Result<(BenchModel, Vec<f64>), Box<dyn std::error::Error>> {
+    use corrmon::config::{Libraries, Side};
+    use corrmon::fe::contact::{creep_direction, CreepComponent};
+    use corrmon::fe::model::{build_model, ModelOptions, SectionInputs};
+    use corrmon::fe::substructure::Group;
+    let opts = if coarse {
+        ModelOptions::coarse()
+    } else {
+        ModelOptions::default()
+    };
+    let libs = Libraries::builtin()?;
+    let form = libs.track_forms.forms["ssfst_dtvi2"].clone();
+    let vehicle = libs.vehicles.vehicles["metro_b"].clone();
+    let inputs = SectionInputs {
+        track_form: &form,
+        vehicle: &vehicle,
+        curve: Some((350.0, Side::Right)),
+        superelevation_m: 0.12,
+        speed_mps: 50.0 / 3.6,
+    };
+    let model = build_model(&inputs, &opts)?;
+    let lat = [CreepComponent::Lateral {
+        outer: Side::Right,
+        sign: 1.0,
+    }];
+    let mut w = vec![0.0; 6];
+    for (i, c) in model.contacts.iter().enumerate().take(2) {
+        if let Some(s) = creep_direction(&lat, c.normal) {
+            for a in 0..3 {
+                w[3 * i + a] += 0.4 * s[a];
+            }
+        }
+    }
+    let groups = model
+        .groups
+        .iter()
+        .map(|g| match g {
+            Group::LeftRail => 0u8,
+            Group::RightRail => 1,
+            Group::Support => 2,
+            Group::Wheelset => 3,
+        })
+        .collect();
+    let friction = model
+        .friction
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (format!("wheel{}_axis{}", i / 3, i % 3), k.clone()))
+        .collect();
+    Ok((
+        BenchModel {
+            k: model.k0,
+            m: model.m,
+            c: model.c,
+            groups,
+            friction,
+        },
+        w,
+    ))
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     faer::set_global_parallelism(faer::Par::Seq);
     let args: Vec<String> = std::env::args().collect();
     let out = std::path::PathBuf::from(args.get(1).map_or("target/fe_bench", |s| s.as_str()));
-    let bays: usize = args.get(2).map_or(Ok(20), |s| s.parse())?;
+    let which = args.get(2).map_or("20", |s| s.as_str());
     let compare: usize = args.get(3).map_or(Ok(60), |s| s.parse())?;
     std::fs::create_dir_all(&out)?;
     let t = Instant::now();
-    let model = rails_on_supports(bays)?;
+    let (model, weights) = match which {
+        "suzhou" => suzhou(false)?,
+        "suzhou-coarse" => suzhou(true)?,
+        bays => (rails_on_supports(bays.parse()?)?, vec![1.0, 0.0]),
+    };
     let t_assembly = t.elapsed().as_secs_f64();
     let n = model.k.nrows();
     let t = Instant::now();
@@ -212,7 +283,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (modes, stats) = eigen::modes_below(&model.k, &model.m, F_MAX, SliceOptions::default())?;
     let t_modes = t.elapsed().as_secs_f64();
     println!(
-        "modes_below: {} modes, {} slices, {} factorisations, {} Lanczos runs",
+        "modes_below: {} modes, {} slices, {} factorisations, {} Krylov runs",
         modes.omega2.len(),
         stats.slices.len(),
         stats.factorisations,
@@ -251,7 +322,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let t_proj = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let cases = proj.solve_case(&[1.0, 0.0], 1.0)?;
+    let cases = proj.solve_case(&weights, 1.0)?;
     let t_dense = t.elapsed().as_secs_f64();
     let unstable: Vec<String> = cases
         .iter()
@@ -259,10 +330,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|c| format!("{:.1} Hz ζ {:.4}", c.mode.freq_hz, c.mode.zeta))
         .collect();
     println!(
-        "case left_lateral μ 0.4, full damping: {} modes, unstable: {unstable:?}",
+        "case μ 0.4, full damping, weights {weights:?}: {} modes, unstable: {unstable:?}",
         cases.len()
     );
-    let a = proj.state_matrix(&[1.0, 0.0], 1.0)?;
+    let a = proj.state_matrix(&weights, 1.0)?;
     mtx::save_sparse(&out.join("K.mtx"), &model.k)?;
     mtx::save_sparse(&out.join("M.mtx"), &model.m)?;
     mtx::save_dense(&out.join("A.mtx"), a.as_ref())?;

@@ -1,0 +1,75 @@
+//! Mesh convergence of the unstable modes on the Suzhou floating-slab case (SSFST, R 350 m,
+//! 50 km/h, μ 0.4, damping full, creep derived; the case of the README field table): the
+//! default mesh against one refinement at a time — wheels 24 → 32 circumferential divisions,
+//! rail layers per bay 4 → 6 — and the coarse mesh, three models at a time.
+//! `cargo run --release --example fe_convergence`.
+use corrmon::config::{Libraries, Side};
+use corrmon::fe::contact::CreepComponent;
+use corrmon::fe::model::{build_model, Case, ModelOptions, SectionInputs, SectionSolver};
+
+fn main() {
+    let libs = Libraries::builtin().expect("libraries");
+    let form = libs.track_forms.forms["ssfst_dtvi2"].clone();
+    let vehicle = libs.vehicles.vehicles["metro_b"].clone();
+    let lat = CreepComponent::Lateral {
+        outer: Side::Right,
+        sign: 1.0,
+    };
+    let case = Case {
+        mu: 0.4,
+        saturated: vec![(Side::Left, vec![lat]), (Side::Right, vec![lat])],
+        damping_scale: 1.0,
+    };
+    let mut variants: Vec<(&str, ModelOptions)> = vec![("default", ModelOptions::default())];
+    let mut w32 = ModelOptions::default();
+    w32.wheel_divisions = 32;
+    variants.push(("wheel divisions 32", w32));
+    let mut l6 = ModelOptions::default();
+    l6.track.elements_per_bay = 6;
+    variants.push(("rail layers/bay 6", l6));
+    variants.push(("coarse", ModelOptions::coarse()));
+    let run = |label: &str, opts: &ModelOptions| -> String {
+        let inputs = SectionInputs {
+            track_form: &form,
+            vehicle: &vehicle,
+            curve: Some((350.0, Side::Right)),
+            superelevation_m: 0.12,
+            speed_mps: 50.0 / 3.6,
+        };
+        let t = std::time::Instant::now();
+        let model = match build_model(&inputs, opts) {
+            Ok(m) => m,
+            Err(e) => return format!("{label}: {e}"),
+        };
+        let solver = match SectionSolver::new(&model, opts) {
+            Ok(s) => s,
+            Err(e) => return format!("{label}: {e}"),
+        };
+        let modes = match solver.solve_case(&case, (20.0, 1200.0)) {
+            Ok(m) => m,
+            Err(e) => return format!("{label}: {e}"),
+        };
+        let unstable: Vec<String> = modes
+            .iter()
+            .filter(|m| m.unstable)
+            .map(|m| format!("{:.1} Hz ζ {:.5}", m.frequency_hz, m.damping_ratio))
+            .collect();
+        format!(
+            "{label:20} {:6} DOF {:4} basis modes {:5.0} s: unstable {}",
+            model.n_dof,
+            solver.n_modes(),
+            t.elapsed().as_secs_f64(),
+            unstable.join(", ")
+        )
+    };
+    let lines: Vec<String> = std::thread::scope(|s| {
+        let hs: Vec<_> = variants
+            .iter()
+            .map(|(l, o)| s.spawn(move || run(l, o)))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap_or_default()).collect()
+    });
+    for l in lines {
+        println!("{l}");
+    }
+}
