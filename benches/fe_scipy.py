@@ -32,16 +32,25 @@ def main() -> None:
     t_modes = time.process_time() - t
     f_scipy = np.sort(np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi))
     f_faer = np.loadtxt(d / "freq_faer.txt")
-    dev = np.max(np.abs(f_scipy - f_faer) / f_faer)
+    # Relative with a 1 Hz floor: the coupled model's zero-energy modes (wheelset rolling) sit
+    # at round-off frequencies.
+    rel = np.abs(f_scipy - f_faer) / np.maximum(f_faer, 1.0)
+    dev = np.max(rel)
+    iw = int(np.argmax(rel))
+    above = f_faer >= 1.0
+    dev_above = np.max(rel[above]) if above.any() else 0.0
+    print(f"worst mode {iw}: faer {f_faer[iw]:.6e} Hz, scipy {f_scipy[iw]:.6e} Hz; "
+          f"{int((~above).sum())} modes below 1 Hz; max relative difference above 1 Hz {dev_above:.1e}")
+    # Eigenvalues and right eigenvectors, as faer's step computes both.
     t = time.process_time()
-    ev = scipy.linalg.eigvals(A)
+    ev, _vecs = scipy.linalg.eig(A)
     t_dense = time.process_time() - t
     print(f"model {int(meta['n_dof'])} DOF, {nev} modes below {meta['f_max_hz']} Hz; "
-          f"max relative frequency difference faer vs scipy {dev:.1e}; A {A.shape[0]}x{A.shape[1]}")
+          f"max frequency difference faer vs scipy {dev:.1e} relative (1 Hz floor); A {A.shape[0]}x{A.shape[1]}")
     rows = [
         ("factorisation (faer LDLT / scipy splu)", meta["t_factor"], t_factor),
         ("symmetric modes (faer slicing / eigsh shift-invert)", meta["t_modes"], t_modes),
-        ("dense complex step (faer eigen / scipy eig)", meta["t_dense"], t_dense),
+        ("dense complex step, values+vectors (faer / scipy eig)", meta["t_dense"], t_dense),
     ]
     print("CPU seconds (process time; the machine is shared, wall time is not comparable)")
     print(f"{'step':55s} {'faer s':>9s} {'scipy s':>9s} {'ratio':>7s}")

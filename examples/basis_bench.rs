@@ -1,7 +1,7 @@
 //! Benchmark of the symmetric basis step (`fe::eigen::modes_below`) on a coupled section model
 //! (Suzhou-like SSFST floating slab, R 350 m): single-vector shift-invert Lanczos (block 1)
 //! against block Krylov, same run, CPU seconds; the eigenvalues of every run are compared with
-//! the first. `cargo run --release --example basis_bench -- [coarse|default] [BLOCK:PER_SLICE ...]`.
+//! the first. `cargo run --release --example basis_bench -- [coarse|default] [BLOCK[:PER_SLICE[:TOL]] ...]`.
 use corrmon::config::{Libraries, Side};
 use corrmon::fe::eigen::{modes_below, SliceOptions};
 use corrmon::fe::model::{build_model, ModelOptions, SectionInputs};
@@ -17,17 +17,21 @@ fn cpu() -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mesh = args.first().cloned().unwrap_or_else(|| "coarse".into());
-    // Each run "BLOCK:PER_SLICE" (block size, largest slice).
+    // Each run "BLOCK[:PER_SLICE[:TOL]]" (block size, largest slice, residual tolerance).
     let specs: Vec<String> = if args.len() > 1 {
         args[1..].to_vec()
     } else {
         vec!["1:60".into(), "8:120".into()]
     };
-    let runs: Vec<(usize, usize)> = specs
+    let runs: Vec<(usize, usize, f64)> = specs
         .iter()
         .map(|a| {
-            let (b, p) = a.split_once(':').expect("BLOCK:PER_SLICE");
-            (b.parse().expect("block"), p.parse().expect("per slice"))
+            let p: Vec<&str> = a.split(':').collect();
+            (
+                p[0].parse().expect("block"),
+                p.get(1).map_or(120, |x| x.parse().expect("per slice")),
+                p.get(2).map_or(1e-10, |x| x.parse().expect("tolerance")),
+            )
         })
         .collect();
     faer::set_global_parallelism(faer::Par::Seq);
@@ -53,10 +57,11 @@ fn main() {
     );
     let mut first: Option<Vec<f64>> = None;
     let mut t1 = None;
-    for (b, per) in runs {
+    for (b, per, tol) in runs {
         let o = SliceOptions {
             block: b,
             max_per_slice: per,
+            tol,
             ..Default::default()
         };
         let t = cpu();
@@ -70,7 +75,7 @@ fn main() {
                 .fold(0.0, f64::max)
         });
         println!(
-            "block {b:2}, slices <= {per:3}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, max rel. ω² deviation {dev:.1e}",
+            "block {b:2}, slices <= {per:3}, tol {tol:.0e}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, max rel. ω² deviation {dev:.1e}",
             dt,
             base / dt,
             modes.omega2.len(),

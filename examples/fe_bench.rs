@@ -300,15 +300,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t = Instant::now();
     let (sl, _) = eigen::modes_below(&model.k, &model.m, f_c, SliceOptions::default())?;
     let t_sl = t.elapsed().as_secs_f64();
+    // Relative to max(ω², (2π·1 Hz)²): the zero-energy modes have ω² at round-off level.
+    let floor = (2.0 * std::f64::consts::PI).powi(2);
     let dev = ks
         .omega2
         .iter()
         .zip(&sl.omega2)
-        .map(|(a, b)| (a - b).abs() / b)
+        .map(|(a, b)| (a - b).abs() / b.abs().max(floor))
         .fold(0.0, f64::max);
     let ks_res = worst_residual(&model.k, &model.m, &ks);
     println!(
-        "lowest {nc} modes: faer Krylov-Schur {t_ks:.2} s (worst residual {ks_res:.1e}), slicing {t_sl:.2} s ({} modes, worst residual {:.1e}); max rel. ω² difference {dev:.1e}",
+        "lowest {nc} modes: faer Krylov-Schur {t_ks:.2} s (worst residual {ks_res:.1e}), slicing {t_sl:.2} s ({} modes, worst residual {:.1e}); max ω² difference {dev:.1e} relative (floor (2π·1 Hz)²)",
         sl.omega2.len(),
         worst_residual(&model.k, &model.m, &sl)
     );
@@ -353,8 +355,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// Worst normwise backward error of the modes, ‖Kφ − ω²Mφ‖ / ((‖K‖_F + |ω²|‖M‖_F)·‖φ‖)
+/// (the coupled model has zero-energy modes — the wheelset rolling — for which the relative
+/// residual ‖Kφ − ω²Mφ‖/‖ω²Mφ‖ means nothing).
 fn worst_residual(k: &Sp, m: &Sp, modes: &eigen::Modes) -> f64 {
     let n = k.nrows();
+    let fro = |a: &Sp| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (nk, nm) = (fro(k), fro(m));
     let (mut kx, mut mx) = (vec![0.0; n], vec![0.0; n]);
     let mut worst: f64 = 0.0;
     for c in 0..modes.omega2.len() {
@@ -368,8 +375,8 @@ fn worst_residual(k: &Sp, m: &Sp, modes: &eigen::Modes) -> f64 {
             .map(|(a, b)| (a - w2 * b).powi(2))
             .sum::<f64>()
             .sqrt();
-        let d = mx.iter().map(|b| (w2 * b).powi(2)).sum::<f64>().sqrt();
-        worst = worst.max(r / d);
+        let xn = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        worst = worst.max(r / ((nk + w2.abs() * nm) * xn));
     }
     worst
 }

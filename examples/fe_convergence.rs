@@ -21,8 +21,10 @@ fn main() {
         damping_scale: 1.0,
     };
     let mut variants: Vec<(&str, ModelOptions)> = vec![("default", ModelOptions::default())];
-    let mut w32 = ModelOptions::default();
-    w32.wheel_divisions = 32;
+    let w32 = ModelOptions {
+        wheel_divisions: 32,
+        ..Default::default()
+    };
     variants.push(("wheel divisions 32", w32));
     let mut l6 = ModelOptions::default();
     l6.track.elements_per_bay = 6;
@@ -67,7 +69,9 @@ fn main() {
             .iter()
             .map(|(l, o)| s.spawn(move || run(l, o)))
             .collect();
-        hs.into_iter().map(|h| h.join().unwrap_or_default()).collect()
+        hs.into_iter()
+            .map(|h| h.join().unwrap_or_default())
+            .collect()
     });
     for l in lines {
         println!("{l}");
