@@ -270,3 +270,71 @@ fn missing_or_nonphysical_support_parameters_are_configuration_errors() {
     ))
     .expect("complete parameters pass");
 }
+
+/// Every pair of library track form and vehicle (a contract line may name any) assembles on
+/// tangent track and on a tight curve (coarse mesh, no eigen-solve): the contact search finds
+/// both wheels, every load and Hertz stiffness is positive and finite; on tangent track the
+/// two contacts mirror each other; the loads (the quasi-static vertical wheel loads, the
+/// model's stated assumption, README) add up to the axle load on tangent and in the curve (the
+/// load transfer moves load, it does not create it), and in the curve the outer wheel carries
+/// more (80 km/h on R 350 m with 120 mm cant: h_b = 11.8 v²/R balances 59.8 km/h).
+#[test]
+fn every_library_track_form_and_vehicle_assemble() {
+    let libs = libs();
+    let opts = ModelOptions::coarse();
+    let mut forms: Vec<_> = libs.track_forms.forms.iter().collect();
+    forms.sort_by(|a, b| a.0.cmp(b.0));
+    let mut vehicles: Vec<_> = libs.vehicles.vehicles.iter().collect();
+    vehicles.sort_by(|a, b| a.0.cmp(b.0));
+    assert!(forms.len() >= 6 && vehicles.len() >= 5);
+    for (fk, form) in &forms {
+        for (vk, vehicle) in &vehicles {
+            for curve in [None, Some((350.0, Side::Left))] {
+                let inputs = SectionInputs {
+                    track_form: form,
+                    vehicle,
+                    curve,
+                    superelevation_m: if curve.is_some() { 0.12 } else { 0.0 },
+                    speed_mps: 80.0 / 3.6,
+                };
+                let what = format!("{fk} × {vk}, curve {curve:?}");
+                let model = build_model(&inputs, &opts).unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_eq!(model.summary.len(), 2, "{what}");
+                for c in &model.summary {
+                    assert!(
+                        c.normal_load_n > 0.0 && c.normal_load_n.is_finite(),
+                        "{what}: {c:?}"
+                    );
+                    assert!(c.hertz_stiffness_n_per_m > 1e8 && c.hertz_stiffness_n_per_m < 1e10);
+                }
+                if curve.is_none() {
+                    let (a, b) = (&model.summary[0], &model.summary[1]);
+                    assert!((a.normal_load_n - b.normal_load_n).abs() < 1e-6 * a.normal_load_n);
+                    assert!(
+                        (a.position[0] + b.position[0]).abs() < 1e-6,
+                        "{what}: {a:?} {b:?}"
+                    );
+                }
+                let total: f64 = model.summary.iter().map(|c| c.normal_load_n).sum();
+                let rel = (total - vehicle.axle_load_n).abs() / vehicle.axle_load_n;
+                assert!(
+                    rel < 1e-9,
+                    "{what}: loads {total} N vs axle {}",
+                    vehicle.axle_load_n
+                );
+                if curve.is_some() {
+                    // `curve` names the outer side (here the left rail).
+                    let load = |s: Side| {
+                        model
+                            .summary
+                            .iter()
+                            .find(|c| c.side == s)
+                            .map(|c| c.normal_load_n)
+                            .unwrap_or(0.0)
+                    };
+                    assert!(load(Side::Left) > load(Side::Right), "{what}");
+                }
+            }
+        }
+    }
+}
