@@ -2,17 +2,11 @@
 //! (Suzhou-like SSFST floating slab, R 350 m): single-vector shift-invert Lanczos (block 1)
 //! against block Krylov, same run, CPU seconds; the eigenvalues of every run are compared with
 //! the first. `cargo run --release --example basis_bench -- [coarse|default] [BLOCK[:PER_SLICE[:TOL]] ...]`.
-use corrmon::config::{Libraries, Side};
 use corrmon::fe::eigen::{modes_below, SliceOptions};
-use corrmon::fe::model::{build_model, ModelOptions, SectionInputs};
+use corrmon::fe::model::{build_model, ModelOptions};
 
-fn cpu() -> f64 {
-    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let rest = s.rsplit(')').next().unwrap_or("");
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
-    (tick(11) + tick(12)) / 100.0
-}
+mod common;
+use common::cpu;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -40,17 +34,8 @@ fn main() {
     } else {
         ModelOptions::coarse()
     };
-    let libs = Libraries::builtin().expect("libraries");
-    let form = libs.track_forms.forms["ssfst_dtvi2"].clone();
-    let vehicle = libs.vehicles.vehicles["metro_b"].clone();
-    let inputs = SectionInputs {
-        track_form: &form,
-        vehicle: &vehicle,
-        curve: Some((350.0, Side::Right)),
-        superelevation_m: 0.12,
-        speed_mps: 50.0 / 3.6,
-    };
-    let model = build_model(&inputs, &opts).expect("model");
+    let (form, vehicle) = common::suzhou_parts();
+    let model = build_model(&common::suzhou_inputs(&form, &vehicle), &opts).expect("model");
     println!(
         "{mesh} mesh: {} DOF, modes below {} Hz",
         model.n_dof, opts.basis_max_hz

@@ -14,15 +14,9 @@ use corrmon::fe::eigen::{self, SliceOptions};
 use corrmon::fe::projection::Projection;
 use corrmon::fe::{hex, mtx, section, FeError};
 use faer::sparse::{SparseColMat, Triplet};
-/// CPU time of this process (user + system), seconds, from /proc/self/stat (Linux; 100 Hz
-/// ticks). The benchmark machine is shared, so CPU time, not wall time, is what is compared.
-fn cpu() -> f64 {
-    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let rest = s.rsplit(')').next().unwrap_or("");
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
-    (tick(11) + tick(12)) / 100.0
-}
+
+mod common;
+use common::cpu;
 
 /// Stand-in for `std::time::Instant` measuring CPU seconds.
 struct Instant(f64);
@@ -192,26 +186,17 @@ pub fn rails_on_supports(bays: usize) -> Result<BenchModel, FeError> {
 /// case μ 0.4 with both wheels saturated laterally (creep direction derived), as
 /// `SectionSolver::weights` computes them.
 fn suzhou(coarse: bool) -> Result<(BenchModel, Vec<f64>), Box<dyn std::error::Error>> {
-    use corrmon::config::{Libraries, Side};
+    use corrmon::config::Side;
     use corrmon::fe::contact::{creep_direction, CreepComponent};
-    use corrmon::fe::model::{build_model, ModelOptions, SectionInputs};
+    use corrmon::fe::model::{build_model, ModelOptions};
     use corrmon::fe::substructure::Group;
     let opts = if coarse {
         ModelOptions::coarse()
     } else {
         ModelOptions::default()
     };
-    let libs = Libraries::builtin()?;
-    let form = libs.track_forms.forms["ssfst_dtvi2"].clone();
-    let vehicle = libs.vehicles.vehicles["metro_b"].clone();
-    let inputs = SectionInputs {
-        track_form: &form,
-        vehicle: &vehicle,
-        curve: Some((350.0, Side::Right)),
-        superelevation_m: 0.12,
-        speed_mps: 50.0 / 3.6,
-    };
-    let model = build_model(&inputs, &opts)?;
+    let (form, vehicle) = common::suzhou_parts();
+    let model = build_model(&common::suzhou_inputs(&form, &vehicle), &opts)?;
     let lat = [CreepComponent::Lateral {
         outer: Side::Right,
         sign: 1.0,

@@ -3,14 +3,14 @@
 //! default mesh against one refinement at a time — wheels 24 → 32 circumferential divisions,
 //! rail layers per bay 4 → 6 — and the coarse mesh, three models at a time.
 //! `cargo run --release --example fe_convergence`.
-use corrmon::config::{Libraries, Side};
+use corrmon::config::Side;
 use corrmon::fe::contact::CreepComponent;
-use corrmon::fe::model::{build_model, Case, ModelOptions, SectionInputs, SectionSolver};
+use corrmon::fe::model::{build_model, Case, ModelOptions, SectionSolver};
+
+mod common;
 
 fn main() {
-    let libs = Libraries::builtin().expect("libraries");
-    let form = libs.track_forms.forms["ssfst_dtvi2"].clone();
-    let vehicle = libs.vehicles.vehicles["metro_b"].clone();
+    let (form, vehicle) = common::suzhou_parts();
     let lat = CreepComponent::Lateral {
         outer: Side::Right,
         sign: 1.0,
@@ -31,13 +31,7 @@ fn main() {
     variants.push(("rail layers/bay 6", l6));
     variants.push(("coarse", ModelOptions::coarse()));
     let run = |label: &str, opts: &ModelOptions| -> String {
-        let inputs = SectionInputs {
-            track_form: &form,
-            vehicle: &vehicle,
-            curve: Some((350.0, Side::Right)),
-            superelevation_m: 0.12,
-            speed_mps: 50.0 / 3.6,
-        };
+        let inputs = common::suzhou_inputs(&form, &vehicle);
         let t = std::time::Instant::now();
         let model = match build_model(&inputs, opts) {
             Ok(m) => m,

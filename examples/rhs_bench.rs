@@ -1,21 +1,15 @@
-//! Micro-benchmark: sparse LDLᵀ solves with 1 vs b right-hand sides on a coupled section model.
-use corrmon::config::{Libraries, Side};
+//! Micro-benchmark: sparse LDLᵀ solves with 1 vs b right-hand sides on the coarse Suzhou section
+//! model. `cargo run --release --example rhs_bench`.
 use corrmon::fe::eigen::ShiftedPencil;
-use corrmon::fe::model::{build_model, ModelOptions, SectionInputs};
+use corrmon::fe::model::{build_model, ModelOptions};
 use faer::Mat;
+
+mod common;
+
 fn main() {
     let opts = ModelOptions::coarse();
-    let libs = Libraries::builtin().expect("libraries");
-    let form = libs.track_forms.forms["ssfst_dtvi2"].clone();
-    let vehicle = libs.vehicles.vehicles["metro_b"].clone();
-    let inputs = SectionInputs {
-        track_form: &form,
-        vehicle: &vehicle,
-        curve: Some((350.0, Side::Right)),
-        superelevation_m: 0.12,
-        speed_mps: 50.0 / 3.6,
-    };
-    let model = build_model(&inputs, &opts).expect("model");
+    let (form, vehicle) = common::suzhou_parts();
+    let model = build_model(&common::suzhou_inputs(&form, &vehicle), &opts).expect("model");
     let p = ShiftedPencil::new(&model.k0, &model.m).unwrap();
     let f = p.ldlt(1.0e6).unwrap();
     let n = p.n();

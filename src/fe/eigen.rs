@@ -778,11 +778,20 @@ fn si_block_krylov(
     let mut h = Mat::<f64>::zeros(cap + b, cap);
     let mut mlocked = Mat::<f64>::zeros(n, locked.ncols());
     let mut tmp = vec![0.0; n];
+    // y = M x, straight into the output column when both are contiguous (columns of a Mat).
     let mut mul_m = |src: faer::ColRef<'_, f64>, dst: faer::ColMut<'_, f64>| {
-        let x: Vec<f64> = src.iter().copied().collect();
-        mul_vec(m, &x, &mut tmp);
         let mut dst = dst;
-        dst.copy_from(faer::ColRef::from_slice(&tmp));
+        match (
+            src.try_as_col_major(),
+            faer::reborrow::ReborrowMut::rb_mut(&mut dst).try_as_col_major_mut(),
+        ) {
+            (Some(x), Some(y)) => mul_vec(m, x.as_slice(), y.as_slice_mut()),
+            _ => {
+                let x: Vec<f64> = src.iter().copied().collect();
+                mul_vec(m, &x, &mut tmp);
+                dst.copy_from(faer::ColRef::from_slice(&tmp));
+            }
+        }
     };
     for c in 0..locked.ncols() {
         mul_m(locked.col(c), mlocked.col_mut(c));
