@@ -234,7 +234,22 @@ pub fn judge(input: &JudgeInput, modes: Option<&ModeTable>, s: &JudgeSettings) -
     }
 }
 
-/// The unstable mode, mainly on `rail`, nearest to the peak's frequency within the tolerance.
+/// Least kinetic-energy share of the rail for a mode to count as on that rail (a pure wheelset
+/// or support mode, with no energy in either rail, matches no rail).
+const MIN_RAIL_SHARE: f64 = 0.01;
+/// A mode counts as mainly on a rail when that rail's share is at least this fraction of the
+/// other rail's: a mode shared about equally by both rails (longitudinal saturation on both
+/// wheels under braking or traction on tangent track) counts for both.
+const RAIL_SHARE_RATIO: f64 = 0.9;
+
+/// Whether a mode with kinetic-energy share `share` on a rail and `max_other` on the other rail
+/// is mainly on the first: `share ≥ 0.01` and `share ≥ 0.9·max_other`.
+pub fn mainly_on_rail(share: f64, max_other: f64) -> bool {
+    share >= MIN_RAIL_SHARE && share >= RAIL_SHARE_RATIO * max_other
+}
+
+/// The unstable mode, mainly on `rail` ([`mainly_on_rail`]), nearest to the peak's frequency
+/// within the tolerance.
 fn match_mode(
     p: &DominantPeak,
     rail: Rail,
@@ -262,7 +277,7 @@ fn match_mode(
                 .map(|(_, f)| *f)
                 .fold(0.0, f64::max);
             let rel = ((m.frequency_hz - p.frequency_hz) / p.frequency_hz).abs();
-            (rel <= tol && share >= max_other).then_some((rel, m, share))
+            (rel <= tol && mainly_on_rail(share, max_other)).then_some((rel, m, share))
         })
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, m, share)| {
@@ -461,5 +476,49 @@ mod tests {
         assert!(judge(&input(&far, None, None), Some(&table), &s)
             .matched_mode
             .is_none());
+    }
+
+    fn unstable(f: f64, inner: f64, outer: f64, wheelset: f64) -> Mode {
+        Mode {
+            frequency_hz: f,
+            damping_ratio: -0.01,
+            unstable: true,
+            participation: Participation {
+                rails: vec![(Rail::Inner, inner), (Rail::Outer, outer)],
+                wheelset,
+                support: 1.0 - inner - outer - wheelset,
+            },
+        }
+    }
+
+    /// "Mainly on the rail": a mode without energy in either rail (axle torsion) matches no
+    /// rail; one shared about equally by both rails (braking on tangent track) matches both; one
+    /// on the other rail does not match.
+    #[test]
+    fn mode_rail_share_decides_the_match() {
+        let s = settings();
+        let peaks = [peak(420.0, 14.0, -10.0, PeakKind::FrequencyFixed)];
+        let on = |table: &ModeTable, rail: Rail| {
+            let mut i = input(&peaks, None, None);
+            i.rail = rail;
+            judge(&i, Some(table), &s)
+                .matched_mode
+                .map(|m| m.frequency_hz)
+        };
+        let wheel_only = ModeTable {
+            modes: vec![unstable(421.0, 0.0, 0.0, 1.0)],
+        };
+        assert_eq!(on(&wheel_only, Rail::Inner), None);
+        assert_eq!(on(&wheel_only, Rail::Outer), None);
+        let shared = ModeTable {
+            modes: vec![unstable(421.0, 0.30, 0.32, 0.3)],
+        };
+        assert_eq!(on(&shared, Rail::Inner), Some(421.0));
+        assert_eq!(on(&shared, Rail::Outer), Some(421.0));
+        let outer = ModeTable {
+            modes: vec![unstable(421.0, 0.05, 0.40, 0.5)],
+        };
+        assert_eq!(on(&outer, Rail::Inner), None);
+        assert_eq!(on(&outer, Rail::Outer), Some(421.0));
     }
 }

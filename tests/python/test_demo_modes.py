@@ -5,8 +5,9 @@ $CORRMON_DEMO_OUT).
 Independent of corrmon's judge code, this re-derives from the written files what the matching
 rule of issue 3 says must happen: a record's dominant peak (its frequency in Hz; for a
 wavelength-fixed peak that is v/λ, checked here against speed_mps and wavelength_mm) matches the
-nearest unstable mode of its section whose participation on the record's rail is at least that
-on the other rail, within ±10 % (the default tolerance of config/judge). The mode tables are
+nearest unstable mode of its section that is mainly on the record's rail (kinetic-energy share
+on that rail at least 0.01 and at least 0.9 times that on the other rail), within ±10 % (the
+default tolerance of config/judge). The mode tables are
 DIR/modes.json (contract §5 shape). The hidden truth of bags/demo_scenario.yaml puts a 45 mm
 corrugation on the inner rail of the R 350 curve S02 (≈ 420 Hz at 68 km/h) and no saturated
 creep on the tangent coasting sections S01 and S05.
@@ -50,7 +51,8 @@ def expected_match(record, table):
         if not m["unstable"]:
             continue
         p = m["participation"]
-        if p.get(record["rail"], 0.0) < p.get(other_rail(record["rail"]), 0.0):
+        share, other = p.get(record["rail"], 0.0), p.get(other_rail(record["rail"]), 0.0)
+        if not (share >= 0.01 and share >= 0.9 * other):
             continue
         rel = abs(m["frequency_hz"] - f) / f
         if rel <= TOL and (best is None or rel < best[0]):
