@@ -154,10 +154,32 @@ pub fn default_cache_dir() -> Option<PathBuf> {
     std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/corrmon/modes"))
 }
 
+/// Damping ratios below this in magnitude are rounding, not damping: modes that get no
+/// stiffness or damping from the contact and the dashpots (axle spin, some torsion modes) come
+/// out of the dense step with ζ of order 1e-15. Written as 0, so that a reader taking the
+/// contract's "ζ < 0 unstable" literally sees no spurious sign; the `unstable` flag keeps the
+/// threshold ζ < −1e-5 (README).
+pub const ZETA_ROUNDING: f64 = 1e-9;
+
+/// ζ, or 0 when |ζ| < [`ZETA_ROUNDING`].
+pub fn snap_zeta(zeta: f64) -> f64 {
+    if zeta.abs() < ZETA_ROUNDING {
+        0.0
+    } else {
+        zeta
+    }
+}
+
+fn serialize_zeta<S: serde::Serializer>(zeta: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(snap_zeta(*zeta))
+}
+
 /// A mode as written to JSON (contract §5) and the cache.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModeRecord {
     pub frequency_hz: f64,
+    /// Written as 0 when |ζ| < [`ZETA_ROUNDING`] (see [`snap_zeta`]).
+    #[serde(serialize_with = "serialize_zeta")]
     pub damping_ratio: f64,
     pub unstable: bool,
     /// Rail names (inner/outer or left/right), "wheelset", "support" -> fraction.
@@ -739,4 +761,26 @@ pub fn to_table(lm: &LineModes, all_modes: bool) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ζ of rounding size is written as 0 (no spurious negative sign for a reader of
+    /// contract §5); a real damping ratio is written as computed.
+    #[test]
+    fn rounding_size_damping_ratios_are_written_as_zero() {
+        let rec = |z: f64| ModeRecord {
+            frequency_hz: 444.2,
+            damping_ratio: z,
+            unstable: z < -1e-5,
+            participation: BTreeMap::new(),
+        };
+        let json = |z: f64| serde_json::to_value(rec(z)).unwrap()["damping_ratio"].as_f64();
+        assert_eq!(json(-4.7e-15), Some(0.0));
+        assert_eq!(json(2.3e-16), Some(0.0));
+        assert_eq!(json(-0.0115), Some(-0.0115));
+        assert_eq!(json(-2e-6), Some(-2e-6));
+    }
 }

@@ -609,10 +609,10 @@ fn build_alerts(
             let a = &analysed[i];
             let section = &line.sections[si];
             let top = r.dominant.as_ref();
-            let mut alert_id = format!("{}:{}:{}:{}", line.line_id, run_start_ns, section.id, rail);
-            if passage > 0 {
-                alert_id.push_str(&format!(":{passage}"));
-            }
+            // Contract §1: same run + section + rail -> same id, whatever the passage (a later
+            // passage's alert updates the earlier one; the passage is told by the stamp).
+            let _ = passage;
+            let alert_id = format!("{}:{}:{}:{}", line.line_id, run_start_ns, section.id, rail);
             CorrugationAlert {
                 header: Header {
                     stamp: Time::from_nanos(a.passage.decided_log_time_ns),

@@ -306,6 +306,19 @@ impl Ctx {
     }
 }
 
+/// Whether ROS type name `found` names `expected` (`pkg/msg/Type`): rosbag2 writes the full
+/// form, ROS 1 style writers (and `mcap_ros2`'s examples) the short `pkg/Type`; both are the
+/// same interface.
+fn same_type(found: &str, expected: &str) -> bool {
+    if found == expected {
+        return true;
+    }
+    match (expected.split_once("/msg/"), found.split_once('/')) {
+        (Some((pkg, name)), Some((fpkg, fname))) => fpkg == pkg && fname == name,
+        _ => false,
+    }
+}
+
 /// Checks a known topic's type and encodings; `None` when all is as expected.
 pub(crate) fn check_channel(
     path: &Path,
@@ -325,7 +338,7 @@ pub(crate) fn check_channel(
     let expected = kind.type_name();
     match type_name {
         None => return Some(wrong("schema", "none", expected)),
-        Some(t) if t != expected => return Some(wrong("type", t, expected)),
+        Some(t) if !same_type(t, expected) => return Some(wrong("type", t, expected)),
         Some(_) => {}
     }
     if let Some(enc) = schema_encoding {
@@ -665,6 +678,29 @@ pub(crate) fn missing_split(path: &Path) -> IngestError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `corrmon_msgs/AccelChunk` (ROS 1 style, as `mcap_ros2` examples write) is the same
+    /// interface as rosbag2's `corrmon_msgs/msg/AccelChunk`; another package or type is not.
+    #[test]
+    fn short_type_names_are_accepted_others_rejected() {
+        let p = Path::new("x.mcap");
+        let chk = |t: &str| {
+            check_channel(
+                p,
+                "/corrmon/accel",
+                Kind::Accel,
+                Some(t),
+                Some("ros2msg"),
+                "cdr",
+            )
+        };
+        assert!(chk("corrmon_msgs/msg/AccelChunk").is_none());
+        assert!(chk("corrmon_msgs/AccelChunk").is_none());
+        assert!(chk("other_msgs/AccelChunk").is_some());
+        assert!(chk("corrmon_msgs/msg/TrackPosition").is_some());
+        assert!(chk("corrmon_msgs/TrackPosition").is_some());
+        assert!(chk("AccelChunk").is_some());
+    }
 
     #[test]
     fn secs_format_keeps_nanoseconds() {

@@ -696,9 +696,12 @@ impl Assembler {
             }
             new_inside = Some(now.map(|si| {
                 let sec = &self.line.sections[si];
+                // The boundary the sensor came in by follows from the direction of travel, not
+                // from the previous fix: with the boundary hysteresis that fix may already lie
+                // inside this section.
                 let t_entry = match (info.location, prev_x) {
-                    (Location::AxleBox, Some((_, x_prev))) => {
-                        let boundary = if x_prev < sec.start_m {
+                    (Location::AxleBox, Some(_)) => {
+                        let boundary = if self.direction >= 0.0 {
                             sec.start_m
                         } else {
                             sec.end_m
@@ -1175,6 +1178,92 @@ mod tests {
             ps[1].issues
         );
         assert_eq!(ps[1].segments.len(), 2);
+    }
+
+    /// Drives an assembler with the leading chainage `lead(t)` (m, m/s) for `total` s: fixes at
+    /// `pos_hz`, one axle-box sensor on wheelset 1 at 1 kHz in 100-sample chunks.
+    fn drive(lead: impl Fn(f64) -> (f64, f64), total: f64, pos_hz: f64) -> Vec<Passage> {
+        let mut a = Assembler::new(line(), AssemblerOptions::default());
+        let mut out = Vec::new();
+        let mut k_pos = 0usize;
+        for ch in 0..(total * 10.0).round() as usize {
+            let t0 = ch as f64 * 0.1;
+            while (k_pos as f64) / pos_hz <= t0 + 0.1 {
+                let t = k_pos as f64 / pos_hz;
+                let (x, v) = lead(t);
+                let p = TrackPosition {
+                    header: stamp(t),
+                    line_id: "t".into(),
+                    chainage_m: x,
+                    speed_mps: v,
+                };
+                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
+                k_pos += 1;
+            }
+            let c = AccelChunk {
+                header: stamp(t0),
+                sensor_id: "ab1L".into(),
+                location: 0,
+                side: 0,
+                axis: 0,
+                wheelset: 1,
+                chainage_m: f64::NAN,
+                sample_rate_hz: 1000.0,
+                samples: vec![0.5; 100],
+            };
+            out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
+        }
+        out.extend(a.finish());
+        out
+    }
+
+    /// Regression (contract audit finding 1): a shuttle forward, back and forward again over
+    /// the adjacent sections A (100–200 m) and B (200–300 m) at 20 m/s with 50 Hz fixes (0.4 m
+    /// per fix, more than the boundary hysteresis). Every passage starts and ends at the exact
+    /// crossing times of its boundaries (interpolated between fixes), the forward entries from
+    /// A into B included, which used to look for a crossing of B's far end (one fix late on the
+    /// first pass, the previous reverse pass's crossing on later ones).
+    #[test]
+    fn shuttle_passages_start_and_end_at_their_boundary_crossings() {
+        let v = 20.05;
+        let lead = |t: f64| -> (f64, f64) {
+            let leg = 300.0 / v;
+            let k = (t / leg).floor();
+            let s = t - k * leg;
+            if (k as i64) % 2 == 0 {
+                (50.0 + v * s, v)
+            } else {
+                (350.0 - v * s, v)
+            }
+        };
+        let ps = drive(lead, 45.0, 50.0);
+        let got: Vec<(usize, u32, f64, f64)> = ps
+            .iter()
+            .map(|p| (p.section_idx, p.passage_idx, p.t_start, p.t_end))
+            .collect();
+        // (section, passage, entry, exit) from the boundary chainages (legs of 300 m).
+        let leg = 300.0 / v;
+        let fwd = |x: f64, k: f64| k * leg + (x - 50.0) / v;
+        let back = |x: f64, k: f64| k * leg + (350.0 - x) / v;
+        let want = [
+            (0, 0, fwd(100.0, 0.0), fwd(200.0, 0.0)),
+            (1, 0, fwd(200.0, 0.0), fwd(300.0, 0.0)),
+            (1, 1, back(300.0, 1.0), back(200.0, 1.0)),
+            (0, 1, back(200.0, 1.0), back(100.0, 1.0)),
+            (0, 2, fwd(100.0, 2.0), fwd(200.0, 2.0)),
+            (1, 2, fwd(200.0, 2.0), fwd(300.0, 2.0)),
+        ];
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for w in want {
+            let g = got
+                .iter()
+                .find(|g| (g.0, g.1) == (w.0, w.1))
+                .unwrap_or_else(|| panic!("no passage {w:?} in {got:?}"));
+            assert!(
+                (g.2 - w.2).abs() <= 1e-6 && (g.3 - w.3).abs() <= 1e-6,
+                "passage {w:?}: got {g:?}"
+            );
+        }
     }
 
     /// Regression: position jitter at a standstill near a section boundary must neither flip
