@@ -24,6 +24,12 @@ use crate::config::{Line, Side};
 use crate::msg::{AccelChunk, TrackPosition};
 use std::collections::BTreeMap;
 
+/// A position interval over this many times the stream's typical interval is a gap (when it
+/// is also over `max_position_gap_s`).
+const POSITION_GAP_FACTOR: f64 = 2.5;
+/// Intervals between fixes kept for the typical interval.
+const POSITION_DT_HISTORY: usize = 15;
+
 /// Net travel that sets the direction of travel at the start of a run, m.
 const DIRECTION_SET_M: f64 = 0.5;
 /// Net travel backwards that reverses the direction of travel, m.
@@ -109,7 +115,8 @@ pub struct AssemblerOptions {
     /// A rail sensor's passage starts when the leading wheelset is this far before it and
     /// ends when the last wheelset is this far past it, m.
     pub rail_window_m: f64,
-    /// A position gap longer than this is a gap, s.
+    /// A position interval longer than this and than [`POSITION_GAP_FACTOR`] times the
+    /// stream's own typical interval (median of the recent ones) is a gap, s.
     pub max_position_gap_s: f64,
     /// A pending passage whose samples have not arrived this long after it ended (in
     /// position time) is closed incomplete, s.
@@ -216,6 +223,8 @@ pub struct Assembler {
     /// Reference time (ns) of the relative time axis: the first stamp seen.
     t_ref_ns: Option<u64>,
     positions: Vec<TrackPoint>,
+    /// The most recent intervals between fixes (s), for the stream's typical interval.
+    position_dts: std::collections::VecDeque<f64>,
     position_offset: f64,
     /// Times of position gaps and clock jumps: (t_from, t_to, why).
     position_breaks: Vec<(f64, f64, String)>,
@@ -243,6 +252,7 @@ impl Assembler {
             opts,
             t_ref_ns: None,
             positions: Vec::new(),
+            position_dts: std::collections::VecDeque::new(),
             position_offset: 0.0,
             position_breaks: Vec::new(),
             direction: 1.0,
@@ -314,12 +324,15 @@ impl Assembler {
                     "clock jump in position stamps".into(),
                 ));
                 t += shift;
-            } else if t - last.t > self.opts.max_position_gap_s {
+            } else if let Some(limit) = self
+                .position_gap_limit()
+                .filter(|&limit| t - last.t > limit)
+            {
                 self.warnings.push(format!(
                     "position at log time {:.3} s: no fix for {:.3} s (expected at most {:.3} s); chainage interpolated over the gap",
                     Self::log_s(log_time_ns),
                     t - last.t,
-                    self.opts.max_position_gap_s
+                    limit
                 ));
                 self.position_breaks.push((
                     last.t,
@@ -327,6 +340,12 @@ impl Assembler {
                     format!("position gap of {:.2} s", t - last.t),
                 ));
             }
+        }
+        if let Some(last) = self.positions.last() {
+            if self.position_dts.len() == POSITION_DT_HISTORY {
+                self.position_dts.pop_front();
+            }
+            self.position_dts.push_back(t - last.t);
         }
         self.update_direction(log_time_ns, p.chainage_m);
         let point = TrackPoint {
@@ -434,13 +453,28 @@ impl Assembler {
         None
     }
 
-    fn nominal_position_dt(&self) -> f64 {
-        let n = self.positions.len();
-        if n >= 2 {
-            (self.positions[n - 1].t - self.positions[n - 2].t).clamp(1e-3, 1.0)
-        } else {
-            0.01
+    /// The stream's typical interval between fixes: the median of the recent intervals (s).
+    fn typical_position_dt(&self) -> Option<f64> {
+        if self.position_dts.is_empty() {
+            return None;
         }
+        let mut d: Vec<f64> = self.position_dts.iter().copied().collect();
+        d.sort_by(f64::total_cmp);
+        Some(d[d.len() / 2])
+    }
+
+    /// The longest interval between fixes that is not a gap: `max_position_gap_s`, or more for
+    /// a stream whose fixes are slower than that by design (1–2 Hz GNSS); `None` before the
+    /// stream's rate is known (second fix).
+    fn position_gap_limit(&self) -> Option<f64> {
+        self.typical_position_dt()
+            .map(|dt| self.opts.max_position_gap_s.max(POSITION_GAP_FACTOR * dt))
+    }
+
+    fn nominal_position_dt(&self) -> f64 {
+        self.typical_position_dt()
+            .map(|dt| dt.clamp(1e-3, 1.0))
+            .unwrap_or(0.01)
     }
 
     /// Takes one accelerometer chunk; returns the passages it completes.
@@ -1182,7 +1216,13 @@ mod tests {
 
     /// Drives an assembler with the leading chainage `lead(t)` (m, m/s) for `total` s: fixes at
     /// `pos_hz`, one axle-box sensor on wheelset 1 at 1 kHz in 100-sample chunks.
-    fn drive(lead: impl Fn(f64) -> (f64, f64), total: f64, pos_hz: f64) -> Vec<Passage> {
+    /// Fixes at times for which `skip` is true are left out.
+    fn drive(
+        lead: impl Fn(f64) -> (f64, f64),
+        total: f64,
+        pos_hz: f64,
+        skip: impl Fn(f64) -> bool,
+    ) -> (Vec<Passage>, Vec<String>) {
         let mut a = Assembler::new(line(), AssemblerOptions::default());
         let mut out = Vec::new();
         let mut k_pos = 0usize;
@@ -1190,6 +1230,10 @@ mod tests {
             let t0 = ch as f64 * 0.1;
             while (k_pos as f64) / pos_hz <= t0 + 0.1 {
                 let t = k_pos as f64 / pos_hz;
+                k_pos += 1;
+                if skip(t) {
+                    continue;
+                }
                 let (x, v) = lead(t);
                 let p = TrackPosition {
                     header: stamp(t),
@@ -1198,7 +1242,6 @@ mod tests {
                     speed_mps: v,
                 };
                 out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
-                k_pos += 1;
             }
             let c = AccelChunk {
                 header: stamp(t0),
@@ -1214,7 +1257,7 @@ mod tests {
             out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
         }
         out.extend(a.finish());
-        out
+        (out, a.take_warnings())
     }
 
     /// Regression (contract audit finding 1): a shuttle forward, back and forward again over
@@ -1236,7 +1279,7 @@ mod tests {
                 (350.0 - v * s, v)
             }
         };
-        let ps = drive(lead, 45.0, 50.0);
+        let (ps, _) = drive(lead, 45.0, 50.0, |_| false);
         let got: Vec<(usize, u32, f64, f64)> = ps
             .iter()
             .map(|p| (p.section_idx, p.passage_idx, p.t_start, p.t_end))
@@ -1264,6 +1307,33 @@ mod tests {
                 "passage {w:?}: got {g:?}"
             );
         }
+    }
+
+    /// Fixes at 1 Hz (GNSS-like) are the stream's rate, not gaps (contract audit finding 3):
+    /// passages complete and no gap warning. A real gap in that stream (6 s without a fix)
+    /// still is one (7 s between fixes), and marks the passage it falls in incomplete.
+    #[test]
+    fn slow_position_fixes_are_not_gaps_but_a_missing_run_of_them_is() {
+        let lead = |t: f64| (50.0 + 10.0 * t, 10.0);
+        let (ps, warnings) = drive(lead, 30.0, 1.0, |_| false);
+        assert_eq!(ps.len(), 2, "{ps:?}");
+        for p in &ps {
+            assert!(p.complete, "{:?}", p.issues);
+        }
+        assert!(
+            warnings.iter().all(|w| !w.contains("no fix")),
+            "{warnings:?}"
+        );
+        assert!((ps[0].t_start - 5.0).abs() < 1e-6 && (ps[0].t_end - 15.0).abs() < 1e-6);
+        // The fixes of 8 … 13 s missing: inside section A (5–15 s).
+        let (ps, warnings) = drive(lead, 30.0, 1.0, |t| (7.5..13.5).contains(&t));
+        assert!(
+            warnings.iter().any(|w| w.contains("no fix for 7.000 s")),
+            "{warnings:?}"
+        );
+        let a = ps.iter().find(|p| p.section_idx == 0).expect("section A");
+        assert!(!a.complete);
+        assert!(ps.iter().find(|p| p.section_idx == 1).expect("B").complete);
     }
 
     /// Regression: position jitter at a standstill near a section boundary must neither flip
