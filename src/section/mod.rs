@@ -225,6 +225,8 @@ pub struct Assembler {
     positions: Vec<TrackPoint>,
     /// The most recent intervals between fixes (s), for the stream's typical interval.
     position_dts: std::collections::VecDeque<f64>,
+    /// Duration of the longest chunk seen so far, s.
+    longest_chunk_s: f64,
     position_offset: f64,
     /// Times of position gaps and clock jumps: (t_from, t_to, why).
     position_breaks: Vec<(f64, f64, String)>,
@@ -253,6 +255,7 @@ impl Assembler {
             t_ref_ns: None,
             positions: Vec::new(),
             position_dts: std::collections::VecDeque::new(),
+            longest_chunk_s: 0.0,
             position_offset: 0.0,
             position_breaks: Vec::new(),
             direction: 1.0,
@@ -514,15 +517,23 @@ impl Assembler {
                 }
             };
             self.sensors.insert(c.sensor_id.clone(), state);
-            // Place the new sensor at the latest known position.
-            if let Some(p) = self
-                .positions
-                .last()
-                .copied()
-                .filter(|_| self.direction_known)
-            {
-                self.advance_one(&c.sensor_id, p);
+            // Place the new sensor where the train was at its first sample, and follow it
+            // through the fixes received since (a long first chunk, or a sensor that starts
+            // inside a section at speed, must not lose the sections passed meanwhile).
+            if self.direction_known {
+                let k0 = self
+                    .positions
+                    .partition_point(|p| p.t <= t0_raw)
+                    .saturating_sub(1);
+                let fixes: Vec<TrackPoint> = self.positions[k0..].to_vec();
+                for p in fixes {
+                    self.advance_one(&c.sensor_id, p);
+                }
             }
+        }
+        let chunk_s = c.samples.len() as f64 / c.sample_rate_hz;
+        if chunk_s > self.longest_chunk_s {
+            self.longest_chunk_s = chunk_s;
         }
         let mut warns = Vec::new();
         {
@@ -694,7 +705,8 @@ impl Assembler {
             _ => return,
         };
         let xs = self.sensor_coordinate(&info, p.x);
-        let wait = self.opts.sample_wait_s;
+        // Samples arrive a chunk at a time: wait at least two chunk lengths for them.
+        let wait = self.opts.sample_wait_s.max(2.0 * self.longest_chunk_s);
         let (cur, prev_x) = {
             let s = &self.sensors[id];
             (s.inside.as_ref().map(|i| i.section_idx), s.last_x)
@@ -1334,6 +1346,59 @@ mod tests {
         let a = ps.iter().find(|p| p.section_idx == 0).expect("section A");
         assert!(!a.complete);
         assert!(ps.iter().find(|p| p.section_idx == 1).expect("B").complete);
+    }
+
+    /// Chunks of 7 s (contract audit finding 5): the sensor's first chunk arrives when the
+    /// train is already inside section A; the sensor is placed where the train was at its
+    /// first sample, so A's passage starts at A's boundary and both passages are complete.
+    #[test]
+    fn long_chunks_lose_no_section() {
+        let mut a = Assembler::new(line(), AssemblerOptions::default());
+        let fs = 1000.0;
+        let chunk = 7000usize;
+        let mut out = Vec::new();
+        let mut k_pos = 0usize;
+        for ch in 0..5 {
+            let t0 = ch as f64 * chunk as f64 / fs;
+            let t1 = t0 + chunk as f64 / fs;
+            while (k_pos as f64) * 0.02 <= t1 {
+                let t = k_pos as f64 * 0.02;
+                let p = TrackPosition {
+                    header: stamp(t),
+                    line_id: "t".into(),
+                    chainage_m: 50.0 + 10.0 * t,
+                    speed_mps: 10.0,
+                };
+                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
+                k_pos += 1;
+            }
+            let c = AccelChunk {
+                header: stamp(t0),
+                sensor_id: "ab1L".into(),
+                location: 0,
+                side: 0,
+                axis: 0,
+                wheelset: 1,
+                chainage_m: f64::NAN,
+                sample_rate_hz: fs,
+                samples: vec![0.5; chunk],
+            };
+            out.extend(a.push_accel((t1 * 1e9) as u64 + 1_000_000_000, &c));
+        }
+        out.extend(a.finish());
+        let got: Vec<(usize, f64, f64, bool)> = out
+            .iter()
+            .map(|p| (p.section_idx, p.t_start, p.t_end, p.complete))
+            .collect();
+        assert_eq!(got.len(), 2, "{got:?}");
+        for (p, (sec, t_a, t_b)) in out.iter().zip([(0, 5.0, 15.0), (1, 15.0, 25.0)]) {
+            assert_eq!(p.section_idx, sec);
+            assert!(
+                (p.t_start - t_a).abs() < 1e-6 && (p.t_end - t_b).abs() < 1e-6,
+                "{got:?}"
+            );
+            assert!(p.complete, "{:?}", p.issues);
+        }
     }
 
     /// Regression: position jitter at a standstill near a section boundary must neither flip
