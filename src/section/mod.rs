@@ -480,6 +480,35 @@ impl Assembler {
             .unwrap_or(0.01)
     }
 
+    /// The output name of a new axis stream: the plain `sensor_id` for the vertical axis and
+    /// for the first axis seen under an id; `id:lateral` / `id:longitudinal` for a further
+    /// non-vertical axis of the same id. A vertical axis arriving after another axis of its
+    /// id takes the plain name, and the other is renamed for its later passages.
+    fn name_axis_stream(&mut self, state: &mut SensorState) {
+        let id = state.info.sensor_id.clone();
+        let vertical = state.info.axis == 0;
+        let siblings: Vec<String> = self
+            .sensors
+            .keys()
+            .filter(|k| k.starts_with(&sensor_key(&id, 0)[..id.len() + 1]))
+            .cloned()
+            .collect();
+        if siblings.is_empty() {
+            return;
+        }
+        if vertical {
+            for k in siblings {
+                if let Some(s) = self.sensors.get_mut(&k) {
+                    if s.info.sensor_id == id {
+                        s.info.sensor_id = format!("{id}:{}", axis_name(s.info.axis));
+                    }
+                }
+            }
+        } else {
+            state.info.sensor_id = format!("{id}:{}", axis_name(state.info.axis));
+        }
+    }
+
     /// Takes one accelerometer chunk; returns the passages it completes.
     pub fn push_accel(&mut self, log_time_ns: u64, c: &AccelChunk) -> Vec<Passage> {
         self.last_log_time_ns = self.last_log_time_ns.max(log_time_ns);
@@ -495,7 +524,9 @@ impl Assembler {
             return Vec::new();
         }
         let t0_raw = self.rel_time(c.header.stamp.as_nanos());
-        if !self.sensors.contains_key(&c.sensor_id) {
+        // One stream per (sensor_id, axis): a triaxial sensor may send its axes under one id.
+        let key = sensor_key(&c.sensor_id, c.axis);
+        if !self.sensors.contains_key(&key) {
             let state = match self.new_sensor(c) {
                 Ok(s) => s,
                 Err(why) => {
@@ -516,7 +547,9 @@ impl Assembler {
                     )
                 }
             };
-            self.sensors.insert(c.sensor_id.clone(), state);
+            let mut state = state;
+            self.name_axis_stream(&mut state);
+            self.sensors.insert(key.clone(), state);
             // Place the new sensor where the train was at its first sample, and follow it
             // through the fixes received since (a long first chunk, or a sensor that starts
             // inside a section at speed, must not lose the sections passed meanwhile).
@@ -527,7 +560,7 @@ impl Assembler {
                     .saturating_sub(1);
                 let fixes: Vec<TrackPoint> = self.positions[k0..].to_vec();
                 for p in fixes {
-                    self.advance_one(&c.sensor_id, p);
+                    self.advance_one(&key, p);
                 }
             }
         }
@@ -537,7 +570,7 @@ impl Assembler {
         }
         let mut warns = Vec::new();
         {
-            let s = self.sensors.get_mut(&c.sensor_id).expect("inserted above");
+            let s = self.sensors.get_mut(&key).expect("inserted above");
             if s.unusable {
                 return Vec::new();
             }
@@ -1097,6 +1130,21 @@ impl Assembler {
     }
 }
 
+/// Key of one accelerometer stream: (sensor_id, axis).
+fn sensor_key(sensor_id: &str, axis: u8) -> String {
+    format!("{sensor_id}\u{1f}{axis}")
+}
+
+/// Name of an AccelChunk axis (contract §1 constants).
+fn axis_name(axis: u8) -> String {
+    match axis {
+        0 => "vertical".into(),
+        1 => "lateral".into(),
+        2 => "longitudinal".into(),
+        a => format!("axis{a}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1398,6 +1446,79 @@ mod tests {
                 "{got:?}"
             );
             assert!(p.complete, "{:?}", p.issues);
+        }
+    }
+
+    /// A triaxial sensor sending its vertical and lateral axes under one sensor_id (contract
+    /// audit finding 4): two streams, each complete, no clock jump; the vertical one keeps the
+    /// plain id, the lateral one is `id:lateral`.
+    #[test]
+    fn axes_under_one_sensor_id_are_separate_streams() {
+        let mut a = Assembler::new(line(), AssemblerOptions::default());
+        let mut out = Vec::new();
+        let mut k_pos = 0usize;
+        for ch in 0..300 {
+            let t0 = ch as f64 * 0.1;
+            while (k_pos as f64) * 0.02 <= t0 + 0.1 {
+                let t = k_pos as f64 * 0.02;
+                let p = TrackPosition {
+                    header: stamp(t),
+                    line_id: "t".into(),
+                    chainage_m: 50.0 + 10.0 * t,
+                    speed_mps: 10.0,
+                };
+                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
+                k_pos += 1;
+            }
+            // Lateral first on purpose: the vertical axis still gets the plain id.
+            for axis in [1u8, 0] {
+                let c = AccelChunk {
+                    header: stamp(t0),
+                    sensor_id: "ab1L".into(),
+                    location: 0,
+                    side: 0,
+                    axis,
+                    wheelset: 1,
+                    chainage_m: f64::NAN,
+                    sample_rate_hz: 1000.0,
+                    samples: vec![0.5 + axis as f32; 100],
+                };
+                out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
+            }
+        }
+        out.extend(a.finish());
+        let warnings = a.take_warnings();
+        assert!(
+            warnings.iter().all(|w| !w.contains("went back")),
+            "{warnings:?}"
+        );
+        let mut got: Vec<(usize, String, u8, bool)> = out
+            .iter()
+            .map(|p| {
+                (
+                    p.section_idx,
+                    p.sensor.sensor_id.clone(),
+                    p.sensor.axis,
+                    p.complete,
+                )
+            })
+            .collect();
+        got.sort();
+        assert_eq!(
+            got,
+            vec![
+                (0, "ab1L".into(), 0, true),
+                (0, "ab1L:lateral".into(), 1, true),
+                (1, "ab1L".into(), 0, true),
+                (1, "ab1L:lateral".into(), 1, true),
+            ]
+        );
+        for p in &out {
+            let want = if p.sensor.axis == 0 { 0.5 } else { 1.5 };
+            assert!(p
+                .segments
+                .iter()
+                .all(|g| g.samples.iter().all(|&v| v == want)));
         }
     }
 
