@@ -31,6 +31,8 @@ pub struct PrimarySuspension {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Vehicle {
+    /// Free text (documentation only; may be left out of an inline vehicle).
+    #[serde(default)]
     pub description: String,
     /// Distance of each wheelset behind the leading wheelset along the track, m; the first is 0
     /// and the list is increasing. Wheelset k (1-based, as in AccelChunk.wheelset) is entry k-1.
@@ -240,6 +242,8 @@ impl RailSection {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TrackForm {
+    /// Free text (documentation only; may be left out of an inline track form).
+    #[serde(default)]
     pub description: String,
     /// Rail profile name (e.g. "CHN60").
     pub rail: String,

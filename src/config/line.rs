@@ -80,18 +80,58 @@ pub enum Geometry {
     },
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+/// A library key or an inline definition (contract §4). Deserialised by hand rather than as
+/// an untagged enum, so that a wrong inline definition is reported with serde's own message
+/// (the missing or unknown field) instead of "did not match any variant".
+#[derive(Debug)]
 enum VehicleRef {
     Key(String),
     Inline(Box<Vehicle>),
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug)]
 enum TrackFormRef {
     Key(String),
     Inline(Box<TrackForm>),
+}
+
+/// `Ok(Err(key))` for a string, `Ok(Ok(definition))` for a mapping.
+fn key_or_inline<'de, D, T>(
+    d: D,
+    what: &str,
+) -> std::result::Result<std::result::Result<T, String>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::de::DeserializeOwned,
+{
+    use serde::de::Error;
+    match serde_yaml::Value::deserialize(d)? {
+        serde_yaml::Value::String(k) => Ok(Err(k)),
+        v @ serde_yaml::Value::Mapping(_) => serde_yaml::from_value::<T>(v)
+            .map(Ok)
+            .map_err(|e| D::Error::custom(format!("inline {what}: {e}"))),
+        other => Err(D::Error::custom(format!(
+            "{what}: expected a library key or an inline {what} mapping, got {other:?}"
+        ))),
+    }
+}
+
+impl<'de> Deserialize<'de> for VehicleRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        Ok(match key_or_inline::<D, Vehicle>(d, "vehicle")? {
+            Err(k) => VehicleRef::Key(k),
+            Ok(v) => VehicleRef::Inline(Box::new(v)),
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for TrackFormRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        Ok(match key_or_inline::<D, TrackForm>(d, "track form")? {
+            Err(k) => TrackFormRef::Key(k),
+            Ok(t) => TrackFormRef::Inline(Box::new(t)),
+        })
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -99,7 +139,9 @@ enum TrackFormRef {
 struct RawLine {
     line_id: String,
     vehicle: VehicleRef,
-    friction_coefficient: f64,
+    /// Default μ of the sections (contract §4); may be left out when every section gives its own.
+    #[serde(default)]
+    friction_coefficient: Option<f64>,
     sections: Vec<RawSection>,
 }
 
@@ -240,7 +282,8 @@ pub struct Line {
     pub line_id: String,
     pub vehicle_key: String,
     pub vehicle: Vehicle,
-    pub friction_coefficient: f64,
+    /// The line's default μ, when it gives one (each section carries its effective μ).
+    pub friction_coefficient: Option<f64>,
     /// Sorted by chainage, non-overlapping.
     pub sections: Vec<Section>,
 }
@@ -281,7 +324,9 @@ impl Line {
                 ("inline".to_string(), *v)
             }
         };
-        check_friction(file, "friction_coefficient", raw.friction_coefficient)?;
+        if let Some(mu) = raw.friction_coefficient {
+            check_friction(file, "friction_coefficient", mu)?;
+        }
         if raw.sections.is_empty() {
             return err("sections".into(), "must list at least one section".into());
         }
@@ -381,19 +426,43 @@ impl Line {
                     format!("must be in (0, 400] km/h, got {}", s.speed_limit_kmh),
                 );
             }
-            let friction_coefficient = match s.friction_coefficient {
-                Some(mu) => {
-                    check_friction(file, &key("friction_coefficient"), mu)?;
-                    mu
-                }
-                None => raw.friction_coefficient,
-            };
+            let friction_coefficient =
+                match s.friction_coefficient {
+                    Some(mu) => {
+                        check_friction(file, &key("friction_coefficient"), mu)?;
+                        mu
+                    }
+                    None => match raw.friction_coefficient {
+                        Some(mu) => mu,
+                        None => return err(
+                            key("friction_coefficient"),
+                            "missing: give it here or as the line's default friction_coefficient"
+                                .into(),
+                        ),
+                    },
+                };
             let allowed = match geometry {
                 Geometry::Tangent => [Rail::Left, Rail::Right],
                 Geometry::Curve { .. } => [Rail::Inner, Rail::Outer],
             };
             let (saturation, saturation_given) = match s.saturation {
-                Some(mut rails) => {
+                Some(rails) => {
+                    // On a curve the physical names say which rail is meant too (contract §4:
+                    // on a left-hand curve the left rail is the inner rail).
+                    let mut rails: Vec<Rail> = rails
+                        .into_iter()
+                        .map(|r| match (geometry, r) {
+                            (Geometry::Curve { direction, .. }, Rail::Left | Rail::Right) => {
+                                let left_inner = direction == CurveDirection::Left;
+                                if (r == Rail::Left) == left_inner {
+                                    Rail::Inner
+                                } else {
+                                    Rail::Outer
+                                }
+                            }
+                            _ => r,
+                        })
+                        .collect();
                     for r in &rails {
                         if !allowed.contains(r) {
                             return err(

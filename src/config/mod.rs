@@ -231,10 +231,79 @@ mod tests {
         );
         let e = bad(&GOOD.replace("traction: braking", "traction: sailing"));
         assert!(e.contains("bad.yaml") && e.contains("sailing"), "{e}");
+        // inner/outer do not exist on tangent track.
         let e = bad(&GOOD.replace(
-            "traction: braking,",
-            "traction: braking, saturation: [left],",
+            "traction: coasting,",
+            "traction: coasting, saturation: [inner],",
         ));
-        assert!(e.contains("sections[1].saturation"), "{e}");
+        assert!(e.contains("sections[0].saturation"), "{e}");
+        // A section without μ on a line without a default.
+        let e = bad(&GOOD.replace("friction_coefficient: 0.4\n", ""));
+        assert!(
+            e.contains("sections[0].friction_coefficient") && e.contains("missing"),
+            "{e}"
+        );
+        // An inline vehicle with a key missing: the error names it.
+        let inline = "vehicle:\n  wheel_radius_m: 0.42\n";
+        let e = bad(&GOOD.replace("vehicle: metro_b\n", inline));
+        assert!(
+            e.contains("inline vehicle") && e.contains("missing field"),
+            "{e}"
+        );
+    }
+
+    /// Contract §4 leniencies: physical rail names in `saturation` on a curve (left-hand
+    /// curve: left = inner), no line-level μ when every section gives one, and an inline
+    /// vehicle or track form without the documentation-only `description`.
+    #[test]
+    fn lines_written_against_the_contract_load() {
+        let l = Line::parse(
+            "l.yaml",
+            &GOOD.replace(
+                "traction: braking,",
+                "traction: braking, saturation: [left],",
+            ),
+            &libs(),
+        )
+        .unwrap();
+        assert_eq!(l.sections[1].saturation, vec![Rail::Inner]);
+        let l = Line::parse(
+            "l.yaml",
+            &GOOD.replace(
+                "traction: braking,",
+                "traction: braking, saturation: [right, outer],",
+            ),
+            &libs(),
+        )
+        .unwrap();
+        assert_eq!(l.sections[1].saturation, vec![Rail::Outer]);
+        let no_default = GOOD
+            .replace("friction_coefficient: 0.4\n", "")
+            .replace(
+                "traction: coasting,",
+                "traction: coasting, friction_coefficient: 0.3,",
+            )
+            .replace(
+                "traction: braking,",
+                "traction: braking, friction_coefficient: 0.5,",
+            );
+        let l = Line::parse("l.yaml", &no_default, &libs()).unwrap();
+        assert_eq!(l.friction_coefficient, None);
+        assert_eq!(l.sections[0].friction_coefficient, 0.3);
+        assert_eq!(l.sections[1].friction_coefficient, 0.5);
+        // metro_b copied inline without its description.
+        let lib = libs();
+        let all: serde_yaml::Value = serde_yaml::from_str(DEFAULT_VEHICLES).unwrap();
+        let mut v = all["metro_b"].clone();
+        v.as_mapping_mut().unwrap().remove("description");
+        let mut text = serde_yaml::to_string(&v).unwrap();
+        text = text.lines().map(|l| format!("  {l}\n")).collect::<String>();
+        let inline = GOOD.replace("vehicle: metro_b\n", &format!("vehicle:\n{text}"));
+        let l = Line::parse("l.yaml", &inline, &lib).unwrap();
+        assert_eq!(l.vehicle_key, "inline");
+        assert_eq!(
+            l.vehicle.wheelset_offsets_m,
+            lib.vehicles.vehicles["metro_b"].wheelset_offsets_m
+        );
     }
 }
