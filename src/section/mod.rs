@@ -24,6 +24,11 @@ use crate::config::{Line, Side};
 use crate::msg::{AccelChunk, TrackPosition};
 use std::collections::BTreeMap;
 
+/// Relative difference of sample rates below which two chunks have the same rate.
+const RATE_TOLERANCE: f64 = 1e-4;
+/// A chunk stamp within this fraction of the chunk's duration of where the previous chunk
+/// ended continues the run (stamp jitter); further away it is a gap or a clock jump.
+const STAMP_JITTER_FRACTION: f64 = 0.25;
 /// A position interval over this many times the stream's typical interval is a gap (when it
 /// is also over `max_position_gap_s`).
 const POSITION_GAP_FACTOR: f64 = 2.5;
@@ -587,7 +592,9 @@ impl Assembler {
                     .push((t0, format!("{non_finite} non-finite samples")));
             }
             match s.runs.last_mut() {
-                Some(run) if (run.fs - fs).abs() > 1e-9 * fs => {
+                // A per-chunk measured rate (20479.98 Hz) is the same rate; a real change of
+                // the sampling rate is far larger than RATE_TOLERANCE.
+                Some(run) if (run.fs - fs).abs() > RATE_TOLERANCE * fs => {
                     warns.push(format!(
                         "sensor {} chunk at log time {log_s:.3} s: sample rate changed from {} Hz to {} Hz; a new segment starts",
                         c.sensor_id, run.fs, fs
@@ -602,7 +609,9 @@ impl Assembler {
                 }
                 Some(run) => {
                     let expected = run.t_end();
-                    let tol = 0.5 / fs;
+                    // Stamps with a little jitter continue the run on its own time axis; a lost
+                    // chunk (a whole chunk length) is a gap, a real clock jump a jump.
+                    let tol = (0.5 / fs).max(STAMP_JITTER_FRACTION * c.samples.len() as f64 / fs);
                     if (t0 - expected).abs() <= tol {
                         run.samples.extend_from_slice(&c.samples);
                     } else if t0 < expected {
@@ -1519,6 +1528,68 @@ mod tests {
                 .segments
                 .iter()
                 .all(|g| g.samples.iter().all(|&v| v == want)));
+        }
+    }
+
+    /// Chunk stamps with ±2 ms jitter and per-chunk measured sample rates (±2e-6 relative)
+    /// are one continuous stream (contract audit finding 15): one segment per passage,
+    /// complete, no warning; a dropped chunk in the same stream is still a gap.
+    #[test]
+    fn stamp_jitter_and_measured_rates_are_one_stream() {
+        for drop in [None, Some(120usize)] {
+            let mut a = Assembler::new(line(), AssemblerOptions::default());
+            let mut out = Vec::new();
+            let mut k_pos = 0usize;
+            for ch in 0..300usize {
+                let t0 = ch as f64 * 0.1;
+                while (k_pos as f64) * 0.02 <= t0 + 0.1 {
+                    let t = k_pos as f64 * 0.02;
+                    let p = TrackPosition {
+                        header: stamp(t),
+                        line_id: "t".into(),
+                        chainage_m: 50.0 + 10.0 * t,
+                        speed_mps: 10.0,
+                    };
+                    out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
+                    k_pos += 1;
+                }
+                if Some(ch) == drop {
+                    continue;
+                }
+                let jitter = 0.002
+                    * ((ch as f64 * 12.9898).sin() * 43758.5453)
+                        .fract()
+                        .mul_add(2.0, -1.0);
+                let rate = 1000.0 * (1.0 + 2e-6 * ((ch % 3) as f64 - 1.0));
+                let c = AccelChunk {
+                    header: stamp(t0 + jitter),
+                    sensor_id: "ab1L".into(),
+                    location: 0,
+                    side: 0,
+                    axis: 0,
+                    wheelset: 1,
+                    chainage_m: f64::NAN,
+                    sample_rate_hz: rate,
+                    samples: vec![0.5; 100],
+                };
+                out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
+            }
+            out.extend(a.finish());
+            let warnings = a.take_warnings();
+            assert_eq!(out.len(), 2);
+            match drop {
+                None => {
+                    assert!(warnings.is_empty(), "{warnings:?}");
+                    for p in &out {
+                        assert!(p.complete && p.segments.len() == 1, "{:?}", p.issues);
+                    }
+                }
+                Some(_) => {
+                    // Chunk 120 (12.0 s) falls in section A (5–15 s).
+                    assert!(warnings.iter().any(|w| w.contains("gap")), "{warnings:?}");
+                    assert!(!out[0].complete && out[1].complete);
+                }
+            }
         }
     }
 
