@@ -44,7 +44,9 @@ impl PeakKind {
 pub struct DominantPeak {
     pub frequency_hz: f64,
     pub wavelength_mm: f64,
-    /// Time-domain PSD at the peak, dB re 1 (m/s²)²/Hz.
+    /// Time-domain PSD at the peak, dB re 1 (m/s²)²/Hz; where the passage has no time spectrum
+    /// at that frequency, the distance-domain PSD there converted at the passage speed
+    /// (S_t(f) = S_x(f/v)/v), so that the contract's number is always a number.
     pub psd_db: f64,
     /// Prominence over the local baseline in the sharper domain, dB.
     pub prominence_db: f64,
@@ -621,6 +623,7 @@ pub fn merge_peaks(
             f_eq,
             v,
             time,
+            dist,
             s,
         ));
     }
@@ -645,6 +648,7 @@ pub fn merge_peaks(
             tp.x,
             v,
             time,
+            dist,
             s,
         ));
     }
@@ -663,6 +667,7 @@ fn classify(
     f_guess: f64,
     v: f64,
     time: Option<&Psd>,
+    dist: Option<&Psd>,
     s: &SpectraSettings,
 ) -> DominantPeak {
     let dp = d_prom.unwrap_or(0.0).max(0.0);
@@ -689,6 +694,13 @@ fn classify(
     let wavelength_mm = 1000.0 * v / frequency_hz;
     let psd_db = time
         .and_then(|p| psd_db_at(p, frequency_hz))
+        .or_else(|| {
+            (v > 0.0)
+                .then_some(dist)
+                .flatten()
+                .and_then(|p| psd_db_at(p, frequency_hz / v))
+                .map(|db| db - 10.0 * v.log10())
+        })
         .unwrap_or(f64::NAN);
     DominantPeak {
         frequency_hz,
@@ -844,5 +856,37 @@ mod tests {
         assert!((c.wavelength_mm - 50.0).abs() < 0.5);
         assert!(at(300.0).is_some(), "{:?}", s.peaks);
         assert!(s.peaks.iter().all(|q| q.kind != PeakKind::VehicleSignature));
+    }
+
+    /// Without a time spectrum a peak's psd_db is the distance-domain PSD converted at the
+    /// passage speed, S_t(f) = S_x(f/v)/v (never null); the conversion itself checked on the
+    /// broadband floor of a constant-speed passage, where both spectra exist (within 1 dB).
+    #[test]
+    fn psd_db_falls_back_to_the_converted_distance_spectrum() {
+        let (p, v) = passage(0.0);
+        let s = analyse(&p);
+        let (tp, dp) = (
+            s.time_psd.as_ref().unwrap(),
+            s.distance_psd.as_ref().unwrap(),
+        );
+        for f in [700.0, 900.0, 1100.0] {
+            let t = psd_db_at(tp, f).unwrap();
+            let d = psd_db_at(dp, f / v).unwrap() - 10.0 * v.log10();
+            assert!(
+                (t - d).abs() < 1.0,
+                "{f} Hz: time {t:.2} dB, distance {d:.2} dB"
+            );
+        }
+        let libs = Libraries::builtin().unwrap();
+        let speeds = SpeedProfile::from_track(&p.track);
+        let peaks = merge_peaks(None, Some(dp), v, &speeds, &libs.analysis.spectra);
+        assert!(!peaks.is_empty());
+        for q in &peaks {
+            let want = psd_db_at(dp, q.frequency_hz / v).unwrap() - 10.0 * v.log10();
+            assert!(
+                q.psd_db.is_finite() && (q.psd_db - want).abs() < 1e-9,
+                "{q:?}"
+            );
+        }
     }
 }
