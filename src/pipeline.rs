@@ -153,7 +153,19 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     if opts.modes.is_some() {
         crate::modes::check_line(&line, &opts.line.display().to_string())?;
     }
-    let mut reader = ingest::open_bag(&opts.bag, &opts.topics).map_err(ReplayError::Input)?;
+    let mut reader = match ingest::open_bag(&opts.bag, &opts.topics) {
+        Ok(r) => r,
+        Err(e) => {
+            // A damaged file (exit 3) still gets its (empty) outputs, as every other exit-3
+            // run does: a consumer finds the files and the error line, not a missing directory.
+            if e.is_damage() && std::fs::create_dir_all(&opts.out).is_ok() {
+                for f in ["sections.jsonl", "alerts.jsonl"] {
+                    let _ = std::fs::write(opts.out.join(f), "");
+                }
+            }
+            return Err(ReplayError::Input(e));
+        }
+    };
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| out_err(&opts.out, format!("cannot create output directory: {e}")))?;
     let line_modes = opts.modes.as_ref().map(|m| {

@@ -262,6 +262,26 @@ fn replay_cli(bag: &Path, line: &Path, out: &Path) -> (i32, String, String) {
     ])
 }
 
+/// A file that is not a bag at all is damaged input: exit 3, one error line naming the file,
+/// and the (empty) output files exist as after any other exit-3 run.
+#[test]
+fn a_file_that_is_not_a_bag_exits_3_with_empty_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("noise.mcap");
+    std::fs::write(
+        &bad,
+        b"this is not an MCAP file, just some bytes\n".repeat(20),
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let (code, _stdout, stderr) = replay_cli(&bad, &root().join("bags/demo_line.yaml"), &out);
+    assert_eq!(code, 3, "stderr: {stderr}");
+    assert!(stderr.contains("noise.mcap"), "{stderr}");
+    for f in ["sections.jsonl", "alerts.jsonl"] {
+        assert_eq!(std::fs::read_to_string(out.join(f)).unwrap(), "", "{f}");
+    }
+}
+
 #[test]
 fn a_cut_off_bag_exits_3_after_writing_what_was_read() {
     let tmp = tempfile::tempdir().unwrap();
