@@ -472,6 +472,15 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
         }
         keys.push((mk, cks));
     }
+    if opts.progress && !groups.is_empty() {
+        // One line up front: a first replay of a line spends minutes here, the replay itself
+        // seconds (README; measured 47–84 s per model on a 2-core machine).
+        eprintln!(
+            "corrmon: computing FE mode tables for {} section model(s) not in the cache \
+             (about a minute each, cached afterwards; --modes off skips them)",
+            groups.len()
+        );
+    }
     let bar = if opts.progress && !groups.is_empty() {
         let b = indicatif::ProgressBar::new(groups.len() as u64);
         b.set_style(
