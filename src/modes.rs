@@ -170,16 +170,12 @@ pub fn snap_zeta(zeta: f64) -> f64 {
     }
 }
 
-fn serialize_zeta<S: serde::Serializer>(zeta: &f64, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_f64(snap_zeta(*zeta))
-}
-
 /// A mode as written to JSON (contract §5) and the cache.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModeRecord {
     pub frequency_hz: f64,
-    /// Written as 0 when |ζ| < [`ZETA_ROUNDING`] (see [`snap_zeta`]).
-    #[serde(serialize_with = "serialize_zeta")]
+    /// 0 when |ζ| < [`ZETA_ROUNDING`] (see [`snap_zeta`]; applied when the record is made, so
+    /// a cached table equals a computed one).
     pub damping_ratio: f64,
     pub unstable: bool,
     /// Rail names (inner/outer or left/right), "wheelset", "support" -> fraction.
@@ -389,7 +385,7 @@ fn records(section: &Section, modes: &[CaseMode]) -> Vec<ModeRecord> {
             p.insert("support".to_string(), m.support);
             ModeRecord {
                 frequency_hz: m.frequency_hz,
-                damping_ratio: m.damping_ratio,
+                damping_ratio: snap_zeta(m.damping_ratio),
                 unstable: m.unstable,
                 participation: p,
             }
@@ -776,20 +772,35 @@ pub fn to_table(lm: &LineModes, all_modes: bool) -> String {
 mod tests {
     use super::*;
 
-    /// ζ of rounding size is written as 0 (no spurious negative sign for a reader of
-    /// contract §5); a real damping ratio is written as computed.
+    /// ζ of rounding size is 0 in the records (no spurious negative sign for a reader of
+    /// contract §5); a real damping ratio is kept as computed.
     #[test]
     fn rounding_size_damping_ratios_are_written_as_zero() {
-        let rec = |z: f64| ModeRecord {
+        assert_eq!(snap_zeta(-4.7e-15), 0.0);
+        assert_eq!(snap_zeta(2.3e-16), 0.0);
+        assert_eq!(snap_zeta(-0.0115), -0.0115);
+        assert_eq!(snap_zeta(-2e-6), -2e-6);
+        let section = Line::parse(
+            "l.yaml",
+            "line_id: t\nvehicle: metro_b\nfriction_coefficient: 0.4\nsections:\n  - {id: A, start_m: 0, end_m: 100, radius_m: 350, curve: left, track_form: dtvi2_short_sleeper, traction: coasting, speed_limit_kmh: 60}\n",
+            &crate::config::Libraries::builtin().unwrap(),
+        )
+        .unwrap()
+        .sections
+        .remove(0);
+        let mode = |z: f64| CaseMode {
             frequency_hz: 444.2,
             damping_ratio: z,
             unstable: z < -1e-5,
-            participation: BTreeMap::new(),
+            left_rail: 0.1,
+            right_rail: 0.0,
+            wheelset: 0.9,
+            support: 0.0,
         };
-        let json = |z: f64| serde_json::to_value(rec(z)).unwrap()["damping_ratio"].as_f64();
-        assert_eq!(json(-4.7e-15), Some(0.0));
-        assert_eq!(json(2.3e-16), Some(0.0));
-        assert_eq!(json(-0.0115), Some(-0.0115));
-        assert_eq!(json(-2e-6), Some(-2e-6));
+        let recs = records(&section, &[mode(-4.7e-15), mode(-0.0115)]);
+        assert_eq!(recs[0].damping_ratio, 0.0);
+        assert_eq!(recs[1].damping_ratio, -0.0115);
+        let json = serde_json::to_value(&recs[0]).unwrap();
+        assert_eq!(json["damping_ratio"].as_f64(), Some(0.0));
     }
 }
