@@ -290,9 +290,12 @@ fn match_mode(
             parts.push(("wheelset".into(), m.participation.wheelset));
             parts.push(("support".into(), m.participation.support));
             parts.sort_by(|a, b| b.1.total_cmp(&a.1));
+            // The parts with at least a fifth of the energy, and always the matched rail (the
+            // reason for the match, even where the wheelset carries most of the energy).
+            let own = format!("{rail} rail");
             let names: Vec<String> = parts
                 .iter()
-                .filter(|(_, f)| *f >= 0.2)
+                .filter(|(n, f)| *f >= 0.2 || *n == own)
                 .map(|(n, _)| n.clone())
                 .collect();
             let moving = match names.len() {
@@ -520,5 +523,16 @@ mod tests {
         };
         assert_eq!(on(&outer, Rail::Inner), None);
         assert_eq!(on(&outer, Rail::Outer), Some(421.0));
+        // A wheel-dominated mode (the demo's 455.5 Hz: 0.83 wheelset, 0.17 inner rail) names
+        // the matched rail too.
+        let wheel = ModeTable {
+            modes: vec![unstable(421.0, 0.17, 0.0, 0.83)],
+        };
+        let v = judge(&input(&peaks, None, None), Some(&wheel), &s);
+        assert!(
+            v.summary.contains("ζ = -0.0100, wheelset and inner rail"),
+            "{}",
+            v.summary
+        );
     }
 }
