@@ -151,7 +151,9 @@ crh3:
     vertical_damping_ns_per_m: 1.0e+4
     lateral_stiffness_n_per_m: 4.5e+6
     longitudinal_stiffness_n_per_m: 1.2e+7
+  brake_discs: 3
   sources:
+    brake_discs: "issue 3 (high-speed case): 'three brake discs on the axle'"
     wheelset_offsets_m: "published CRH3/Velaro geometry: bogie wheelbase 2.5 m, bogie centres 17.375 m; offsets = [0, 2.5, 17.375, 19.875]"
     wheel_radius_m: "contract §4 '860 mm wheels' -> 0.43 m (published Velaro-family new wheels are 920 mm; 860 mm is a part-worn wheel)"
     gear_teeth: "published CRH3 gear ratio 2.79; realised as 81/29 (ToyoDenki high-speed sample: single-stage helical 81/29 = 2.79 with 860 mm wheels); axle gear 81 teeth"

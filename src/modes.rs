@@ -27,7 +27,40 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Bumped whenever the model or its defaults change: invalidates cached tables.
-pub const MODEL_VERSION: &str = "corrmon-fe-1";
+pub const MODEL_VERSION: &str = "corrmon-fe-2";
+
+/// The FE sources and the table-making code, compiled in: their hash is part of every cache
+/// key, so a table cached by an older build (another solver, another rounding) is never served
+/// by a newer one, even where MODEL_VERSION was not bumped.
+const MODEL_SOURCES: &[&str] = &[
+    include_str!("fe/assemble.rs"),
+    include_str!("fe/beam.rs"),
+    include_str!("fe/contact.rs"),
+    include_str!("fe/eigen.rs"),
+    include_str!("fe/hex.rs"),
+    include_str!("fe/mod.rs"),
+    include_str!("fe/model.rs"),
+    include_str!("fe/projection.rs"),
+    include_str!("fe/section.rs"),
+    include_str!("fe/substructure.rs"),
+    include_str!("fe/track.rs"),
+    include_str!("fe/wheelset.rs"),
+    include_str!("modes.rs"),
+];
+
+/// MODEL_VERSION and the hash of [`MODEL_SOURCES`] (computed once).
+pub fn model_version() -> &'static str {
+    static V: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    V.get_or_init(|| {
+        let mut h = Sha256::new();
+        for s in MODEL_SOURCES {
+            h.update(s.as_bytes());
+        }
+        let d = h.finalize();
+        let hex: String = d.iter().take(6).map(|b| format!("{b:02x}")).collect();
+        format!("{MODEL_VERSION}+{hex}")
+    })
+}
 
 /// Damping input of a run (`--damping full | none | scale=<factor>`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -342,7 +375,8 @@ fn sha(s: &str) -> String {
 /// Key of a section's model (everything the basis depends on).
 fn model_key(line: &Line, section: &Section, opts: &ModesOptions) -> String {
     sha(&format!(
-        "{MODEL_VERSION}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+        "{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+        model_version(),
         section.track_form,
         line.vehicle,
         outer_side(section),
@@ -685,7 +719,7 @@ pub fn to_json(lm: &LineModes) -> serde_json::Value {
     };
     let mut root = serde_json::json!({
         "line_id": lm.line_id,
-        "model_version": MODEL_VERSION,
+        "model_version": model_version(),
         "damping": lm.variants.first().map(|v| v.0.clone()),
         "creep": lm.variants.first().map(|v| v.1.clone()),
         "sections": lm.tables.first().map(sections).unwrap_or_default(),

@@ -55,6 +55,9 @@ pub struct Vehicle {
     #[serde(default)]
     pub bogie_mass_kg: Option<f64>,
     pub primary_suspension: PrimarySuspension,
+    /// Brake discs mounted on the axle (0–3; the FE wheelset carries them as rigid annuli).
+    #[serde(default)]
+    pub brake_discs: u32,
     /// Citation for each number above (key -> source).
     #[serde(default)]
     pub sources: BTreeMap<String, String>,
@@ -147,11 +150,31 @@ impl Vehicle {
                 }
             }
         }
-        let c = self.primary_suspension.vertical_damping_ns_per_m;
-        if !(c.is_finite() && c >= 0.0) {
-            return err(
+        let ps = &self.primary_suspension;
+        for (k, c) in [
+            (
                 "primary_suspension.vertical_damping_ns_per_m",
-                format!("must be >= 0, got {c}"),
+                Some(ps.vertical_damping_ns_per_m),
+            ),
+            (
+                "primary_suspension.lateral_damping_ns_per_m",
+                ps.lateral_damping_ns_per_m,
+            ),
+            (
+                "primary_suspension.longitudinal_damping_ns_per_m",
+                ps.longitudinal_damping_ns_per_m,
+            ),
+        ] {
+            if let Some(c) = c {
+                if !(c.is_finite() && c >= 0.0) {
+                    return err(k, format!("must be >= 0, got {c}"));
+                }
+            }
+        }
+        if self.brake_discs > 3 {
+            return err(
+                "brake_discs",
+                format!("must be in 0..=3, got {}", self.brake_discs),
             );
         }
         Ok(())
@@ -322,15 +345,108 @@ impl TrackForm {
         if let Some(r) = &self.rail_section {
             r.validate(file, key)?;
         }
-        for (k, v) in &self.support_parameters {
-            if !v.is_finite() {
+        for (k, &v) in &self.support_parameters {
+            let name = format!("support_parameters.{k}");
+            if !KNOWN_SUPPORT_PARAMETERS.contains(&k.as_str()) {
                 return err(
-                    &format!("support_parameters.{k}"),
-                    "must be a finite number".into(),
+                    &name,
+                    format!(
+                        "unknown support parameter (a typo would silently give the default); \
+                         expected one of {}",
+                        KNOWN_SUPPORT_PARAMETERS.join(", ")
+                    ),
                 );
+            }
+            if let Some(why) = support_parameter_range(k, v) {
+                return err(&name, format!("{why}, got {v}"));
             }
         }
         Ok(())
+    }
+}
+
+/// Every `support_parameters` key the FE track model reads or the library documents (SI unit
+/// in the name). Unknown keys are errors (contract §4): a misspelt optional key would otherwise
+/// fall back to its default silently (e.g. no bed damping).
+pub const KNOWN_SUPPORT_PARAMETERS: &[&str] = &[
+    "base_density_kg_per_m3",
+    "base_horizontal_modulus_n_per_m3",
+    "base_poisson_ratio",
+    "base_thickness_m",
+    "base_width_m",
+    "base_young_modulus_pa",
+    "bed_lateral_damping_ns_per_m",
+    "bed_lateral_stiffness_n_per_m",
+    "bed_longitudinal_damping_ns_per_m",
+    "bed_longitudinal_stiffness_n_per_m",
+    "bed_vertical_damping_ns_per_m",
+    "bed_vertical_stiffness_n_per_m",
+    "foundation_lateral_damping_ns_per_m",
+    "foundation_lateral_stiffness_n_per_m",
+    "foundation_modulus_n_per_m3",
+    "foundation_vertical_damping_ns_per_m",
+    "foundation_vertical_stiffness_n_per_m",
+    "ladder_beam_depth_m",
+    "ladder_beam_length_m",
+    "ladder_beam_mass_kg",
+    "ladder_beam_width_m",
+    "ladder_support_lateral_damping_ns_per_m",
+    "ladder_support_lateral_stiffness_n_per_m",
+    "ladder_support_spacing_m",
+    "ladder_support_vertical_damping_ns_per_m",
+    "ladder_support_vertical_stiffness_n_per_m",
+    "model_rail_length_m",
+    "mortar_density_kg_per_m3",
+    "mortar_poisson_ratio",
+    "mortar_thickness_m",
+    "mortar_young_modulus_pa",
+    "rail_seat_cant_slope",
+    "railpad_density_kg_per_m3",
+    "railpad_poisson_ratio",
+    "railpad_thickness_m",
+    "railpad_young_modulus_pa",
+    "slab_density_kg_per_m3",
+    "slab_length_m",
+    "slab_mass_kg",
+    "slab_poisson_ratio",
+    "slab_thickness_m",
+    "slab_width_m",
+    "slab_young_modulus_pa",
+    "sleeper_density_kg_per_m3",
+    "sleeper_height_m",
+    "sleeper_length_m",
+    "sleeper_mass_kg",
+    "sleeper_poisson_ratio",
+    "sleeper_width_m",
+    "sleeper_young_modulus_pa",
+    "spring_lateral_damping_ns_per_m",
+    "spring_lateral_stiffness_n_per_m",
+    "spring_spacing_lateral_m",
+    "spring_spacing_longitudinal_m",
+    "spring_vertical_damping_ns_per_m",
+    "spring_vertical_stiffness_n_per_m",
+    "springs_per_slab",
+];
+
+/// The physical range of a support parameter by the unit in its name; `None` when `v` is in
+/// it, else what is expected.
+pub fn support_parameter_range(key: &str, v: f64) -> Option<&'static str> {
+    let ok = |c: bool, why| (!c).then_some(why);
+    if !v.is_finite() {
+        return Some("must be a finite number");
+    }
+    if key.ends_with("_poisson_ratio") {
+        ok(v > 0.0 && v < 0.5, "a Poisson ratio must be in (0, 0.5)")
+    } else if key.ends_with("_ns_per_m") {
+        ok(v >= 0.0, "a damping must be >= 0 N·s/m")
+    } else if key == "rail_seat_cant_slope" {
+        ok(
+            (0.0..=0.1).contains(&v),
+            "a rail seat cant slope must be in 0..0.1",
+        )
+    } else {
+        // Moduli, densities, masses, lengths, stiffnesses, counts.
+        ok(v > 0.0, "must be > 0")
     }
 }
 
@@ -794,5 +910,99 @@ young_modulus_pa: 2.1e11, poisson_ratio: 0.3}\n";
             e.starts_with("v.yaml: beijing_metro_b.car_body_mass_kg:"),
             "{e}"
         );
+    }
+
+    /// Every support parameter the FE track model reads (a quoted key with a unit suffix in
+    /// src/fe/track.rs) is a known key, so a known key can never be refused and a typo never
+    /// falls back to a default silently.
+    #[test]
+    fn known_support_parameters_cover_what_the_track_model_reads() {
+        let src = include_str!("../fe/track.rs");
+        let suffixes = [
+            "_pa",
+            "_m",
+            "_kg",
+            "_kg_per_m3",
+            "_n_per_m",
+            "_ns_per_m",
+            "_n_per_m3",
+            "_ratio",
+            "_slope",
+        ];
+        let mut read = BTreeSet::new();
+        for piece in src.split('"').skip(1).step_by(2) {
+            let is_key = !piece.is_empty()
+                && piece
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+                && suffixes.iter().any(|s| piece.ends_with(s));
+            if is_key && piece != "gauge_m" && piece != "fastener_spacing_m" {
+                read.insert(piece.to_string());
+            }
+        }
+        assert!(read.len() > 20, "{read:?}");
+        for k in &read {
+            assert!(
+                KNOWN_SUPPORT_PARAMETERS.contains(&k.as_str()),
+                "track.rs reads unknown key {k}"
+            );
+        }
+        for f in forms().forms.values() {
+            for k in f.support_parameters.keys() {
+                assert!(KNOWN_SUPPORT_PARAMETERS.contains(&k.as_str()), "{k}");
+            }
+        }
+    }
+
+    /// A misspelt support parameter, a Poisson ratio ≥ 0.5, a negative dashpot and a vehicle's
+    /// negative optional damping or too many brake discs are errors naming file and key.
+    #[test]
+    fn non_physical_or_unknown_parameters_are_errors() {
+        let form = |from: &str, to: &str| {
+            assert!(DEFAULT_TRACK_FORMS.contains(from), "{from}");
+            TrackFormLibrary::parse("f.yaml", &DEFAULT_TRACK_FORMS.replacen(from, to, 1))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = form(
+            "    bed_vertical_damping_ns_per_m:",
+            "    bed_vertical_dampng_ns_per_m:",
+        );
+        assert!(
+            e.contains("support_parameters.bed_vertical_dampng_ns_per_m") && e.contains("unknown"),
+            "{e}"
+        );
+        let e = form(
+            "    mortar_poisson_ratio: 0.2",
+            "    mortar_poisson_ratio: 0.6",
+        );
+        assert!(
+            e.contains("crts2_slab.support_parameters.mortar_poisson_ratio")
+                && e.contains("(0, 0.5)"),
+            "{e}"
+        );
+        let e = form(
+            "    bed_vertical_damping_ns_per_m:",
+            "    bed_vertical_damping_ns_per_m: -1 #",
+        );
+        assert!(e.contains("must be >= 0"), "{e}");
+        let veh = |from: &str, to: &str| {
+            assert!(DEFAULT_VEHICLES.contains(from), "{from}");
+            VehicleLibrary::parse("v.yaml", &DEFAULT_VEHICLES.replacen(from, to, 1))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = veh("  brake_discs: 3", "  brake_discs: 4");
+        assert!(e.contains("crh3.brake_discs") && e.contains("0..=3"), "{e}");
+        let e = veh(
+            "    lateral_damping_ns_per_m: ",
+            "    lateral_damping_ns_per_m: -",
+        );
+        assert!(
+            e.contains("primary_suspension.lateral_damping_ns_per_m") && e.contains(">= 0"),
+            "{e}"
+        );
+        assert_eq!(vehicles().vehicles["crh3"].brake_discs, 3);
+        assert_eq!(vehicles().vehicles["metro_b"].brake_discs, 0);
     }
 }

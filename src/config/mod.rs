@@ -65,6 +65,24 @@ impl Libraries {
     /// Loads `vehicles.yaml`, `track_forms.yaml` and `analysis.yaml` from `dir`; a file that is
     /// absent falls back to the built-in copy.
     pub fn load_dir(dir: &Path) -> Result<Libraries> {
+        let shown = dir.display().to_string();
+        if !dir.is_dir() {
+            return Err(ConfigError::new(
+                &shown,
+                "--config",
+                "is not a directory (expected one holding vehicles.yaml, track_forms.yaml and/or analysis.yaml)",
+            ));
+        }
+        if !["vehicles.yaml", "track_forms.yaml", "analysis.yaml"]
+            .iter()
+            .any(|f| dir.join(f).exists())
+        {
+            return Err(ConfigError::new(
+                &shown,
+                "--config",
+                "holds none of vehicles.yaml, track_forms.yaml, analysis.yaml",
+            ));
+        }
         let builtin = Libraries::builtin()?;
         let read = |name: &str| -> Result<Option<(String, String)>> {
             let path: PathBuf = dir.join(name);
@@ -250,6 +268,24 @@ mod tests {
             e.contains("inline vehicle") && e.contains("missing field"),
             "{e}"
         );
+    }
+
+    /// `--config DIR` must be a directory holding at least one library file (a mistyped path
+    /// silently computing with the built-in libraries would cache tables nobody asked for).
+    #[test]
+    fn config_dir_must_exist_and_hold_a_library() {
+        let e = Libraries::load_dir(Path::new("/nonexistent/corrmon-config"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("/nonexistent/corrmon-config") && e.contains("not a directory"),
+            "{e}"
+        );
+        let empty = tempfile::tempdir().unwrap();
+        let e = Libraries::load_dir(empty.path()).unwrap_err().to_string();
+        assert!(e.contains("holds none of"), "{e}");
+        std::fs::write(empty.path().join("vehicles.yaml"), DEFAULT_VEHICLES).unwrap();
+        assert!(Libraries::load_dir(empty.path()).is_ok());
     }
 
     /// Contract §4 leniencies: physical rail names in `saturation` on a curve (left-hand

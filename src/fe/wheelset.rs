@@ -408,11 +408,11 @@ impl Default for WheelsetMeshOptions {
 }
 
 impl WheelsetMeshOptions {
-    /// Defaults for a vehicle: three axle-mounted brake discs for the CRH3 (its description
-    /// names it; the library has no disc key), none for metro cars.
+    /// Defaults for a vehicle: its axle-mounted brake discs (`brake_discs` of the vehicle
+    /// library: three for the CRH3, none for the metro cars).
     pub fn for_vehicle(v: &Vehicle) -> Self {
         WheelsetMeshOptions {
-            brake_discs: if v.description.contains("CRH3") { 3 } else { 0 },
+            brake_discs: v.brake_discs as usize,
             ..Default::default()
         }
     }
