@@ -239,7 +239,8 @@ pub struct SectionModes {
     pub contacts: Vec<ContactRecord>,
     pub model_dofs: usize,
     pub basis_modes: usize,
-    /// Wall-clock seconds of model build, basis, and this case (0 when from the cache).
+    /// Wall-clock seconds of model build, basis, and this case, as measured when the table was
+    /// computed (a cached table keeps them; `from_cache` tells).
     pub timings_s: BTreeMap<String, f64>,
     pub from_cache: bool,
     /// Set when this section's model failed; `modes` is then empty.
