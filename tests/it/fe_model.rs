@@ -241,7 +241,9 @@ fn missing_or_nonphysical_support_parameters_are_configuration_errors() {
     let check = |text: String| {
         let path = dir.path().join("bad.yaml");
         std::fs::write(&path, text).unwrap();
-        let line = Line::load(&path, &libs).unwrap();
+        // Ranges by unit are checked when the line loads, the completeness of a support
+        // model's parameters by the FE pre-check: either is an exit-2 configuration error.
+        let line = Line::load(&path, &libs).map_err(|e| e.to_string())?;
         modes::check_line(&line, "bad.yaml").map_err(|e| e.to_string())
     };
     let missing = check(form(", spring_lateral_stiffness_n_per_m: 8.0e6")).unwrap_err();
