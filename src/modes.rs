@@ -40,6 +40,7 @@ const MODEL_SOURCES: &[&str] = &[
     include_str!("fe/hex.rs"),
     include_str!("fe/mod.rs"),
     include_str!("fe/model.rs"),
+    include_str!("fe/mtx.rs"),
     include_str!("fe/projection.rs"),
     include_str!("fe/section.rs"),
     include_str!("fe/substructure.rs"),
@@ -806,6 +807,27 @@ pub fn to_table(lm: &LineModes, all_modes: bool) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cache-key hash covers every FE source file (a new file in src/fe/ must be listed in
+    /// MODEL_SOURCES, else edits to it would be served stale tables).
+    #[test]
+    fn model_sources_list_every_fe_file() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/fe");
+        let n = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .map(|e| e.path().extension().is_some_and(|x| x == "rs"))
+                    .unwrap_or(false)
+            })
+            .count();
+        assert_eq!(
+            MODEL_SOURCES.len(),
+            n + 1,
+            "src/fe has {n} files, plus modes.rs"
+        );
+        assert!(model_version().starts_with("corrmon-fe-2+"));
+    }
 
     /// ζ of rounding size is 0 in the records (no spurious negative sign for a reader of
     /// contract §5); a real damping ratio is kept as computed.

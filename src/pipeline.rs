@@ -616,14 +616,13 @@ fn build_alerts(
     }
     let mut alerts: Vec<CorrugationAlert> = worst
         .into_iter()
-        .map(|((si, passage, rail), i)| {
+        .map(|((si, _passage, rail), i)| {
             let r = &records[i];
             let a = &analysed[i];
             let section = &line.sections[si];
             let top = r.dominant.as_ref();
             // Contract §1: same run + section + rail -> same id, whatever the passage (a later
             // passage's alert updates the earlier one; the passage is told by the stamp).
-            let _ = passage;
             let alert_id = format!("{}:{}:{}:{}", line.line_id, run_start_ns, section.id, rail);
             CorrugationAlert {
                 header: Header {

@@ -495,7 +495,7 @@ impl Assembler {
         let siblings: Vec<String> = self
             .sensors
             .keys()
-            .filter(|k| k.starts_with(&sensor_key(&id, 0)[..id.len() + 1]))
+            .filter(|k| k.starts_with(&sensor_key_prefix(&id)))
             .cloned()
             .collect();
         if siblings.is_empty() {
@@ -1141,7 +1141,12 @@ impl Assembler {
 
 /// Key of one accelerometer stream: (sensor_id, axis).
 fn sensor_key(sensor_id: &str, axis: u8) -> String {
-    format!("{sensor_id}\u{1f}{axis}")
+    format!("{}{axis}", sensor_key_prefix(sensor_id))
+}
+
+/// The common start of the keys of every axis stream of `sensor_id`.
+fn sensor_key_prefix(sensor_id: &str) -> String {
+    format!("{sensor_id}\u{1f}")
 }
 
 /// Name of an AccelChunk axis (contract §1 constants).
@@ -1283,21 +1288,25 @@ mod tests {
         assert_eq!(ps[1].segments.len(), 2);
     }
 
-    /// Drives an assembler with the leading chainage `lead(t)` (m, m/s) for `total` s: fixes at
-    /// `pos_hz`, one axle-box sensor on wheelset 1 at 1 kHz in 100-sample chunks.
-    /// Fixes at times for which `skip` is true are left out.
-    fn drive(
+    /// Drives an assembler: `n_chunks` chunk periods of `chunk_s`; before each, the fixes of the
+    /// leading chainage `lead(t)` (m, m/s) at `pos_hz` up to the period's end (those for which
+    /// `skip` is true left out); then the chunks `chunks(k, t0)` of period k, received at its
+    /// end. Returns the passages and the warnings.
+    fn feed(
         lead: impl Fn(f64) -> (f64, f64),
-        total: f64,
-        pos_hz: f64,
         skip: impl Fn(f64) -> bool,
+        pos_hz: f64,
+        chunk_s: f64,
+        n_chunks: usize,
+        mut chunks: impl FnMut(usize, f64) -> Vec<AccelChunk>,
     ) -> (Vec<Passage>, Vec<String>) {
         let mut a = Assembler::new(line(), AssemblerOptions::default());
         let mut out = Vec::new();
         let mut k_pos = 0usize;
-        for ch in 0..(total * 10.0).round() as usize {
-            let t0 = ch as f64 * 0.1;
-            while (k_pos as f64) / pos_hz <= t0 + 0.1 {
+        for ch in 0..n_chunks {
+            let t0 = ch as f64 * chunk_s;
+            let t1 = t0 + chunk_s;
+            while (k_pos as f64) / pos_hz <= t1 {
                 let t = k_pos as f64 / pos_hz;
                 k_pos += 1;
                 if skip(t) {
@@ -1312,21 +1321,45 @@ mod tests {
                 };
                 out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
             }
-            let c = AccelChunk {
-                header: stamp(t0),
-                sensor_id: "ab1L".into(),
-                location: 0,
-                side: 0,
-                axis: 0,
-                wheelset: 1,
-                chainage_m: f64::NAN,
-                sample_rate_hz: 1000.0,
-                samples: vec![0.5; 100],
-            };
-            out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
+            for c in chunks(ch, t0) {
+                out.extend(a.push_accel((t1 * 1e9) as u64 + 1_000_000_000, &c));
+            }
         }
         out.extend(a.finish());
         (out, a.take_warnings())
+    }
+
+    /// A chunk of sensor `ab1L` (axle box, wheelset 1, left) stamped at `t_stamp`.
+    fn ab1l(t_stamp: f64, axis: u8, rate_hz: f64, samples: Vec<f32>) -> AccelChunk {
+        AccelChunk {
+            header: stamp(t_stamp),
+            sensor_id: "ab1L".into(),
+            location: 0,
+            side: 0,
+            axis,
+            wheelset: 1,
+            chainage_m: f64::NAN,
+            sample_rate_hz: rate_hz,
+            samples,
+        }
+    }
+
+    /// [`feed`] with one vertical `ab1L` stream at 1 kHz in 100-sample chunks for `total` s.
+    fn drive(
+        lead: impl Fn(f64) -> (f64, f64),
+        total: f64,
+        pos_hz: f64,
+        skip: impl Fn(f64) -> bool,
+    ) -> (Vec<Passage>, Vec<String>) {
+        let n = (total * 10.0).round() as usize;
+        feed(lead, skip, pos_hz, 0.1, n, |_, t0| {
+            vec![ab1l(t0, 0, 1000.0, vec![0.5; 100])]
+        })
+    }
+
+    /// Constant 10 m/s from chainage 50 m.
+    fn steady(t: f64) -> (f64, f64) {
+        (50.0 + 10.0 * t, 10.0)
     }
 
     /// Regression (contract audit finding 1): a shuttle forward, back and forward again over
@@ -1383,7 +1416,7 @@ mod tests {
     /// still is one (7 s between fixes), and marks the passage it falls in incomplete.
     #[test]
     fn slow_position_fixes_are_not_gaps_but_a_missing_run_of_them_is() {
-        let lead = |t: f64| (50.0 + 10.0 * t, 10.0);
+        let lead = steady;
         let (ps, warnings) = drive(lead, 30.0, 1.0, |_| false);
         assert_eq!(ps.len(), 2, "{ps:?}");
         for p in &ps {
@@ -1410,39 +1443,14 @@ mod tests {
     /// first sample, so A's passage starts at A's boundary and both passages are complete.
     #[test]
     fn long_chunks_lose_no_section() {
-        let mut a = Assembler::new(line(), AssemblerOptions::default());
-        let fs = 1000.0;
-        let chunk = 7000usize;
-        let mut out = Vec::new();
-        let mut k_pos = 0usize;
-        for ch in 0..5 {
-            let t0 = ch as f64 * chunk as f64 / fs;
-            let t1 = t0 + chunk as f64 / fs;
-            while (k_pos as f64) * 0.02 <= t1 {
-                let t = k_pos as f64 * 0.02;
-                let p = TrackPosition {
-                    header: stamp(t),
-                    line_id: "t".into(),
-                    chainage_m: 50.0 + 10.0 * t,
-                    speed_mps: 10.0,
-                };
-                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
-                k_pos += 1;
-            }
-            let c = AccelChunk {
-                header: stamp(t0),
-                sensor_id: "ab1L".into(),
-                location: 0,
-                side: 0,
-                axis: 0,
-                wheelset: 1,
-                chainage_m: f64::NAN,
-                sample_rate_hz: fs,
-                samples: vec![0.5; chunk],
-            };
-            out.extend(a.push_accel((t1 * 1e9) as u64 + 1_000_000_000, &c));
-        }
-        out.extend(a.finish());
+        let (out, _) = feed(
+            steady,
+            |_| false,
+            50.0,
+            7.0,
+            5,
+            |_, t0| vec![ab1l(t0, 0, 1000.0, vec![0.5; 7000])],
+        );
         let got: Vec<(usize, f64, f64, bool)> = out
             .iter()
             .map(|p| (p.section_idx, p.t_start, p.t_end, p.complete))
@@ -1463,40 +1471,20 @@ mod tests {
     /// plain id, the lateral one is `id:lateral`.
     #[test]
     fn axes_under_one_sensor_id_are_separate_streams() {
-        let mut a = Assembler::new(line(), AssemblerOptions::default());
-        let mut out = Vec::new();
-        let mut k_pos = 0usize;
-        for ch in 0..300 {
-            let t0 = ch as f64 * 0.1;
-            while (k_pos as f64) * 0.02 <= t0 + 0.1 {
-                let t = k_pos as f64 * 0.02;
-                let p = TrackPosition {
-                    header: stamp(t),
-                    line_id: "t".into(),
-                    chainage_m: 50.0 + 10.0 * t,
-                    speed_mps: 10.0,
-                };
-                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
-                k_pos += 1;
-            }
-            // Lateral first on purpose: the vertical axis still gets the plain id.
-            for axis in [1u8, 0] {
-                let c = AccelChunk {
-                    header: stamp(t0),
-                    sensor_id: "ab1L".into(),
-                    location: 0,
-                    side: 0,
-                    axis,
-                    wheelset: 1,
-                    chainage_m: f64::NAN,
-                    sample_rate_hz: 1000.0,
-                    samples: vec![0.5 + axis as f32; 100],
-                };
-                out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
-            }
-        }
-        out.extend(a.finish());
-        let warnings = a.take_warnings();
+        // Lateral first on purpose: the vertical axis still gets the plain id.
+        let (out, warnings) = feed(
+            steady,
+            |_| false,
+            50.0,
+            0.1,
+            300,
+            |_, t0| {
+                [1u8, 0]
+                    .into_iter()
+                    .map(|axis| ab1l(t0, axis, 1000.0, vec![0.5 + axis as f32; 100]))
+                    .collect()
+            },
+        );
         assert!(
             warnings.iter().all(|w| !w.contains("went back")),
             "{warnings:?}"
@@ -1537,45 +1525,24 @@ mod tests {
     #[test]
     fn stamp_jitter_and_measured_rates_are_one_stream() {
         for drop in [None, Some(120usize)] {
-            let mut a = Assembler::new(line(), AssemblerOptions::default());
-            let mut out = Vec::new();
-            let mut k_pos = 0usize;
-            for ch in 0..300usize {
-                let t0 = ch as f64 * 0.1;
-                while (k_pos as f64) * 0.02 <= t0 + 0.1 {
-                    let t = k_pos as f64 * 0.02;
-                    let p = TrackPosition {
-                        header: stamp(t),
-                        line_id: "t".into(),
-                        chainage_m: 50.0 + 10.0 * t,
-                        speed_mps: 10.0,
-                    };
-                    out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
-                    k_pos += 1;
-                }
-                if Some(ch) == drop {
-                    continue;
-                }
-                let jitter = 0.002
-                    * ((ch as f64 * 12.9898).sin() * 43758.5453)
-                        .fract()
-                        .mul_add(2.0, -1.0);
-                let rate = 1000.0 * (1.0 + 2e-6 * ((ch % 3) as f64 - 1.0));
-                let c = AccelChunk {
-                    header: stamp(t0 + jitter),
-                    sensor_id: "ab1L".into(),
-                    location: 0,
-                    side: 0,
-                    axis: 0,
-                    wheelset: 1,
-                    chainage_m: f64::NAN,
-                    sample_rate_hz: rate,
-                    samples: vec![0.5; 100],
-                };
-                out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
-            }
-            out.extend(a.finish());
-            let warnings = a.take_warnings();
+            let (out, warnings) = feed(
+                steady,
+                |_| false,
+                50.0,
+                0.1,
+                300,
+                |ch, t0| {
+                    if Some(ch) == drop {
+                        return vec![];
+                    }
+                    let jitter = 0.002
+                        * ((ch as f64 * 12.9898).sin() * 43758.5453)
+                            .fract()
+                            .mul_add(2.0, -1.0);
+                    let rate = 1000.0 * (1.0 + 2e-6 * ((ch % 3) as f64 - 1.0));
+                    vec![ab1l(t0 + jitter, 0, rate, vec![0.5; 100])]
+                },
+            );
             assert_eq!(out.len(), 2);
             match drop {
                 None => {
