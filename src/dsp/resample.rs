@@ -7,17 +7,31 @@
 //! 1. The position track c(t) is interpolated piecewise-linearly or with a monotone cubic
 //!    (Fritsch–Carlson PCHIP, as `scipy.interpolate.PchipInterpolator`) and inverted exactly
 //!    (safeguarded Newton per interval) to get the time t_k of every grid point x_k = k·dx.
-//! 2. The signal is evaluated at t_k with a Kaiser-windowed sinc kernel (β = 8, `half_width`
-//!    taps each side at full bandwidth, weights renormalised to unit DC gain). Its cutoff is
-//!    `cutoff` times the lower of the input Nyquist fs/2 and the local output Nyquist in time,
-//!    1/(2·Δt_k) with Δt_k the local time step between grid points. Where the train is slower
-//!    than dx·fs the kernel therefore widens by fs·Δt_k and low-passes the signal before it is
-//!    decimated: this is the anti-alias step (the cost per input sample stays ≈ 2·half_width).
-//!    The kernel, as a function of the offset scaled by the bandwidth ratio, is tabulated once
-//!    (1024 phases per input sample, linear interpolation between phases, kept per thread), so a
-//!    tap is a table lookup and two multiply-adds; against direct evaluation of sinc and window
-//!    the table's error is below 2e-6 of the signal rms (unit test
-//!    `tabulated_kernel_matches_exact_kernel`, measured ≤ 1.1e-6 on white noise).
+//! 2. The signal is evaluated at t_k with a windowed sinc kernel (a Kaiser window, β = 8, with
+//!    its pedestal removed so the kernel falls continuously to zero at the window's edge;
+//!    `half_width` taps each side at full bandwidth, weights renormalised to unit DC gain). Its
+//!    cutoff is `cutoff` times the lower of the input Nyquist fs/2 and the local output Nyquist
+//!    in time, 1/(2·Δt_k) with Δt_k the local time step between grid points. Where the train
+//!    is slower than dx·fs the kernel therefore widens by fs·Δt_k and low-passes the signal
+//!    before it is decimated: this is the anti-alias step (the cost per input sample stays
+//!    ≈ 2·half_width). The kernel, as a function of the offset scaled by the bandwidth ratio,
+//!    is tabulated once (1024 phases per input sample, linear interpolation between phases,
+//!    kept per thread); against direct evaluation of sinc and window the table's error is
+//!    below 2e-6 of the signal rms (unit test `tabulated_kernel_matches_exact_kernel`,
+//!    measured ≤ 5.9e-7 on white noise). From the table, per bandwidth ratio rounded down to
+//!    a grid of 256 per octave (the pass band narrows by at most 0.27 %), a polyphase bank is
+//!    built: 1025 rows of single-precision weights, one per phase, each normalised to unit
+//!    sum. An interior output is then the interpolation between two rows' dot products with
+//!    the same contiguous samples ([`Bank`]; compiled for AVX2 and FMA where the processor has
+//!    them), agreeing with the direct kernel within 2e-6 of the rms (unit test
+//!    `bank_matches_exact_kernel`, measured ≤ 1.0e-6). Outputs within a row of either end, and
+//!    kernels wider than 64 taps (a train nearly at a standstill), use the table per tap.
+//!    The sums run in single precision (the bags' samples are f32; other inputs are converted
+//!    first): rounding ≈ 1e-7 of the signal level.
+//!
+//!    The grid times come from a guess by the inverse Hermite cubic of the track interval and
+//!    one Newton step, checked against the tolerance (1e-13 of the chainage) and otherwise
+//!    refined by a bracketed Newton iteration.
 //!
 //! 3. Decimation first (anti-alias stage for slow trains). When every grid point is slower than
 //!    half the input rate (ρ_max = max 1/(fs·Δt_k) ≤ ½), the signal is first low-passed and
@@ -37,10 +51,10 @@
 //!
 //! Passband error (unit tests `passband_error_is_small` and `slow_train_does_not_alias`,
 //! half_width 16, cutoff 0.9): up to 0.3 of the effective sampling rate (the lower of fs and
-//! v/dx) the error is below 2e-4 of the amplitude (measured ≤ 8.0e-5, < 0.001 dB; 6.6e-5 at
+//! v/dx) the error is below 2e-4 of the amplitude (measured ≤ 8.3e-5, < 0.001 dB; 6.4e-5 at
 //! 0.2 of the rate at 5 m/s, decimated by 3 first; 2.1e-4 at 0.1 of the rate with half_width
 //! 6, decimated by 2); a tone above the effective Nyquist frequency is suppressed by more than
-//! 60 dB (measured residual 1.0e-7 rms for 0.707 in, −137 dB, at 5 m/s; 1.9e-5, −91 dB,
+//! 60 dB (measured residual 2.0e-7 rms for 0.707 in, −131 dB, at 5 m/s; 1.9e-5, −91 dB,
 //! with the direct kernel before decimation was added). Samples within
 //! half_width input samples of either end of the signal use a truncated, renormalised kernel
 //! and are less accurate.
@@ -127,7 +141,7 @@ const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 /// Errors: a track with fewer than 2 points, times not strictly increasing or chainage
 /// decreasing ([`DspError::NonMonotonic`]), non-finite values, no time overlap, or an overlap
 /// spanning fewer than 2 grid points.
-pub fn resample_to_distance<T: Copy + Into<f64>>(
+pub fn resample_to_distance<T: Sample>(
     samples: &[T],
     t0_s: f64,
     sample_rate_hz: f64,
@@ -144,6 +158,8 @@ pub fn resample_to_distance<T: Copy + Into<f64>>(
     }
     check_finite("resample signal", samples)?;
     let curve = TrackCurve::new(track, opts.track_interp)?;
+    let samples = T::as_f32(samples);
+    let samples = &samples[..];
 
     let signal_end_s = t0_s + (samples.len() - 1) as f64 / sample_rate_hz;
     let t_lo = t0_s.max(curve.t[0]);
@@ -186,10 +202,10 @@ pub fn resample_to_distance<T: Copy + Into<f64>>(
         decimated,
     } = &mut scratch;
     times.clear();
-    let mut seg = 0;
+    let mut cursor = Cursor::default();
     for i in 0..n_out {
         let x = ((k_first + i as f64) * dx).clamp(x_lo, x_hi);
-        let t = curve.invert(x, &mut seg);
+        let t = curve.invert(x, &mut cursor);
         times.push(t.clamp(t_lo, t_hi));
     }
 
@@ -217,16 +233,18 @@ pub fn resample_to_distance<T: Copy + Into<f64>>(
             dec.apply(samples, decimated);
             let m = dec.factor as f64;
             let rate = sample_rate_hz / m;
-            for (&t, &ratio) in times.iter().zip(ratios.iter()) {
-                let u = (t - t0_s) * rate;
-                values.push(kernel.eval(decimated, u, (ratio * m).min(1.0)));
-            }
+            let scaled = times
+                .iter()
+                .zip(ratios.iter())
+                .map(|(&t, &ratio)| ((t - t0_s) * rate, (ratio * m).min(1.0)));
+            interpolate(&kernel, decimated, scaled, &mut values);
         }
         None => {
-            for (&t, &ratio) in times.iter().zip(ratios.iter()) {
-                let u = (t - t0_s) * sample_rate_hz;
-                values.push(kernel.eval(samples, u, ratio));
-            }
+            let scaled = times
+                .iter()
+                .zip(ratios.iter())
+                .map(|(&t, &ratio)| ((t - t0_s) * sample_rate_hz, ratio));
+            interpolate(&kernel, samples, scaled, &mut values);
         }
     }
     SCRATCH.with(|c| *c.borrow_mut() = scratch);
@@ -237,6 +255,26 @@ pub fn resample_to_distance<T: Copy + Into<f64>>(
     })
 }
 
+/// A sample type [`resample_to_distance`] accepts. The interpolation sums in single
+/// precision (the bags' samples are f32; the rounding, ≈ 1e-7 of the signal level, is far
+/// below the kernel's passband error), so other types are converted first.
+pub trait Sample: Copy + Into<f64> {
+    /// The samples as f32, borrowed where they already are.
+    fn as_f32(x: &[Self]) -> std::borrow::Cow<'_, [f32]>;
+}
+
+impl Sample for f32 {
+    fn as_f32(x: &[f32]) -> std::borrow::Cow<'_, [f32]> {
+        std::borrow::Cow::Borrowed(x)
+    }
+}
+
+impl Sample for f64 {
+    fn as_f32(x: &[f64]) -> std::borrow::Cow<'_, [f32]> {
+        std::borrow::Cow::Owned(x.iter().map(|&v| v as f32).collect())
+    }
+}
+
 /// Per-thread work buffers of [`resample_to_distance`].
 #[derive(Default)]
 struct Scratch {
@@ -245,7 +283,7 @@ struct Scratch {
     /// Kernel bandwidth ratio at every grid point.
     ratios: Vec<f64>,
     /// The decimated signal, when the signal is decimated first.
-    decimated: Vec<f64>,
+    decimated: Vec<f32>,
 }
 
 thread_local! {
@@ -357,14 +395,14 @@ impl TrackCurve {
         }
     }
 
-    /// Time at which the chainage reaches `x`; `seg` is the interval to start searching from
-    /// and is advanced (queries must come in non-decreasing `x`).
-    fn invert(&self, x: f64, seg: &mut usize) -> f64 {
+    /// Time at which the chainage reaches `x`; `cursor` holds the interval to start searching
+    /// from and is advanced (queries must come in non-decreasing `x`).
+    fn invert(&self, x: f64, cursor: &mut Cursor) -> f64 {
         let last = self.t.len() - 2;
-        while *seg < last && self.c[*seg + 1] <= x {
-            *seg += 1;
+        while cursor.seg < last && self.c[cursor.seg + 1] <= x {
+            cursor.seg += 1;
         }
-        let j = *seg;
+        let j = cursor.seg;
         let (c0, c1) = (self.c[j], self.c[j + 1]);
         let (t0, t1) = (self.t[j], self.t[j + 1]);
         if c1 <= c0 {
@@ -382,6 +420,28 @@ impl TrackCurve {
             let (p1, p2, p3) = (m0, 3.0 * dc - 2.0 * m0 - m1, m0 + m1 - 2.0 * dc);
             let rel = target - c0;
             let tol = 1e-13 * dc.max(c0.abs());
+            // Fast path: a guess from the inverse Hermite cubic of the interval (the cubic
+            // through (0, 0) and (1, 1) in r = rel/dc with the inverse end slopes dc/m), then
+            // one Newton step, without branches, so that consecutive grid points (independent
+            // of each other) overlap in the pipeline. The guess is off by O(h⁴) of the speed's
+            // variation over the interval, so one step lands far below the tolerance on a
+            // running train; if it did not (near a standstill, flat ends), or left the
+            // interval, the bracketed Newton iteration below starts again from the linear
+            // guess.
+            if m0 > 0.0 && m1 > 0.0 {
+                let (g0, g1) = (dc / m0, dc / m1);
+                let (b1, b2, b3) = (g0, 3.0 - 2.0 * g0 - g1, g0 + g1 - 2.0);
+                let r = s;
+                let guess = ((b3 * r + b2) * r + b1) * r;
+                let f = ((p3 * guess + p2) * guess + p1) * guess - rel;
+                let df = (3.0 * p3 * guess + 2.0 * p2) * guess + p1;
+                let fast = guess - f / df;
+                if (0.0..=1.0).contains(&fast)
+                    && (((p3 * fast + p2) * fast + p1) * fast - rel).abs() <= tol
+                {
+                    return t0 + fast * (t1 - t0);
+                }
+            }
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
             for _ in 0..60 {
                 let f = ((p3 * s + p2) * s + p1) * s - rel;
@@ -407,6 +467,13 @@ impl TrackCurve {
         }
         t0 + s * (t1 - t0)
     }
+}
+
+/// Search state of [`TrackCurve::invert`] over a sweep of increasing chainage.
+#[derive(Default)]
+struct Cursor {
+    /// Interval to start searching from.
+    seg: usize,
 }
 
 /// Fritsch–Carlson monotone slopes, identical to scipy's `PchipInterpolator`.
@@ -449,11 +516,12 @@ fn pchip_end_slope(h0: f64, h1: f64, m0: f64, m1: f64) -> f64 {
 ///
 /// At bandwidth ratio ρ the weight of an input sample at offset d (input samples) from the
 /// output position is g(ρ·d), with g(z) = sinc(π·cutoff·z)·w(|z| / half_width) over
-/// |z| ≤ half_width and w the Kaiser window: the kernel for a slow train is the full-band kernel
+/// |z| ≤ half_width and w the Kaiser window less its pedestal, w(r) = (I₀(β√(1−r²)) − 1)/(I₀(β) − 1): the kernel for a slow train is the full-band kernel
 /// stretched by 1/ρ. g is tabulated at [`KERNEL_PHASES`] points per unit of z and interpolated
 /// linearly, so each tap is one table lookup, one interpolation and two multiply-adds.
 struct Kernel {
     half_width: usize,
+    cutoff: f64,
     /// g(i / KERNEL_PHASES) for i = 0..=half_width·KERNEL_PHASES, then one guard entry equal to
     /// the last (so that interpolation at the very edge reads in bounds and stays flat).
     table: Vec<f64>,
@@ -487,7 +555,26 @@ impl Kernel {
             .map(|i| exact_kernel(i as f64 / KERNEL_PHASES as f64, half_width, cutoff))
             .collect();
         table.push(table[n]);
-        Kernel { half_width, table }
+        Kernel {
+            half_width,
+            cutoff,
+            table,
+        }
+    }
+
+    /// g(pos / KERNEL_PHASES) for pos ≥ 0, by linear interpolation in the table (0 beyond the
+    /// window). The table index is ⌊pos⌋ by the round-to-integer bit trick (pos − ½ rounded to
+    /// nearest; at an exact integer it may give ⌊pos⌋ − 1 with fraction 1, the same value),
+    /// cheaper than a saturating float-to-integer conversion.
+    #[inline(always)]
+    fn at_phase(&self, pos: f64) -> f64 {
+        let table = &self.table[..];
+        let edge = table.len() - 2;
+        let t = (pos - 0.5) + ROUND_MAGIC;
+        let i = ((t.to_bits() as u32) as usize).min(edge);
+        let f = pos - (t - ROUND_MAGIC);
+        let a = table[i];
+        a + f * (table[i + 1] - a)
     }
 
     /// Value at fractional sample index `u` ≥ 0 with the pass band scaled by `ratio` ∈ (0, 1].
@@ -504,19 +591,7 @@ impl Kernel {
         }
         let step = ratio * KERNEL_PHASES as f64;
         let d0 = (u - j_lo as f64) * step;
-        let table = &self.table[..];
-        let edge = table.len() - 2;
-        // One tap: the weight g(ρ·|j − u|) by linear interpolation in the table. The table
-        // index is ⌊pos⌋ by the round-to-integer bit trick (pos − ½ rounded to nearest; at an
-        // exact integer it may give ⌊pos⌋ − 1 with fraction 1, the same value), cheaper than a
-        // saturating float-to-integer conversion.
-        let weight = |pos: f64| {
-            let t = (pos - 0.5) + ROUND_MAGIC;
-            let i = ((t.to_bits() as u32) as usize).min(edge);
-            let f = pos - (t - ROUND_MAGIC);
-            let a = table[i];
-            a + f * (table[i + 1] - a)
-        };
+        let weight = |pos: f64| self.at_phase(pos);
         let taps = &x[j_lo..=j_hi];
         // Two interleaved accumulators per sum, to shorten the dependency chain.
         let (mut num0, mut den0, mut num1, mut den1) = (0.0, 0.0, 0.0, 0.0);
@@ -542,6 +617,181 @@ impl Kernel {
         } else {
             x[round_pos(u).min(last)].into()
         }
+    }
+}
+
+/// Bandwidth ratios per octave for which polyphase banks are built: a grid point's ratio is
+/// rounded down to the grid (the pass band narrows by at most 0.27 %, never widens).
+const BANK_RATIOS_PER_OCTAVE: f64 = 256.0;
+/// Phases per input sample of a bank (rows, plus one for the next sample's phase 0).
+const BANK_PHASES: usize = 1024;
+/// Longest bank row; wider kernels (trains nearly at a standstill) use [`Kernel::eval`].
+const BANK_MAX_TAPS: usize = 64;
+/// Banks kept per thread (about 100 kB each at the replay's settings).
+const BANK_CACHE: usize = 48;
+
+/// The kernel at one fixed bandwidth ratio as a polyphase filter bank: row p holds the weights,
+/// normalised to unit sum and rounded to single precision, of the taps around an output at
+/// fractional position p / [`BANK_PHASES`] past an input sample. An output between two phases
+/// is the linear interpolation of the two rows' dot products with the same samples, so it
+/// costs two contiguous, vectorisable dot products instead of a table lookup per tap.
+struct Bank {
+    /// Taps before ⌊u⌋ in a row.
+    left: usize,
+    /// Taps per row, a multiple of 8 (zero-padded).
+    len: usize,
+    /// (BANK_PHASES + 1) rows of `len` weights.
+    rows: Vec<f32>,
+}
+
+/// (half_width, cutoff bits, ratio grid index, the bank or `None` if the kernel is too wide).
+type BankEntry = (usize, u64, i64, Option<std::rc::Rc<Bank>>);
+
+thread_local! {
+    /// Banks built so far on this thread, by (half_width, cutoff bits, ratio grid index), oldest
+    /// first; `None` where the kernel is too wide for a bank.
+    static BANKS: std::cell::RefCell<Vec<BankEntry>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+impl Bank {
+    /// The bank of `kernel` at ratio 2^(q / BANK_RATIOS_PER_OCTAVE), built on first use.
+    fn cached(kernel: &Kernel, q: i64) -> Option<std::rc::Rc<Bank>> {
+        BANKS.with(|cache| {
+            let mut cache = cache.borrow_mut();
+            let key = kernel.cutoff.to_bits();
+            let hw = kernel.half_width;
+            if let Some((_, _, _, b)) = cache
+                .iter()
+                .find(|(h, c, k, _)| *h == hw && *c == key && *k == q)
+            {
+                return b.clone();
+            }
+            let b =
+                Bank::new(kernel, (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2()).map(std::rc::Rc::new);
+            if cache.len() >= BANK_CACHE {
+                cache.remove(0);
+            }
+            cache.push((hw, key, q, b.clone()));
+            b
+        })
+    }
+
+    fn new(kernel: &Kernel, ratio: f64) -> Option<Bank> {
+        let support = kernel.half_width as f64 / ratio;
+        let left = support.floor() as usize;
+        let len = (2 * left + 2).next_multiple_of(8);
+        if len > BANK_MAX_TAPS {
+            return None;
+        }
+        let mut rows = vec![0.0f32; (BANK_PHASES + 1) * len];
+        let mut w = vec![0.0f64; len];
+        for (p, row) in rows.chunks_exact_mut(len).enumerate() {
+            let phase = p as f64 / BANK_PHASES as f64;
+            for (k, wk) in w.iter_mut().enumerate() {
+                let d = (k as f64 - left as f64 - phase).abs();
+                *wk = if d <= support {
+                    kernel.at_phase(d * ratio * KERNEL_PHASES as f64)
+                } else {
+                    0.0
+                };
+            }
+            let sum: f64 = w.iter().sum();
+            for (r, &wk) in row.iter_mut().zip(&w) {
+                *r = (wk / sum) as f32;
+            }
+        }
+        Some(Bank { left, len, rows })
+    }
+
+    /// The output at fractional sample index `u` ≥ 0, or `None` where the row would overhang
+    /// an end of `x` (the caller then uses the truncated, renormalised kernel).
+    #[inline(always)]
+    fn eval(&self, x: &[f32], u: f64) -> Option<f64> {
+        let j0 = floor_pos(u);
+        let start = j0.checked_sub(self.left)?;
+        let taps = x.get(start..start + self.len)?;
+        let phase = (u - j0 as f64) * BANK_PHASES as f64;
+        let p = floor_pos(phase).min(BANK_PHASES - 1);
+        let f = (phase - p as f64) as f32;
+        let r0 = &self.rows[p * self.len..(p + 1) * self.len];
+        let r1 = &self.rows[(p + 1) * self.len..(p + 2) * self.len];
+        let (a, b) = dot2(r0, r1, taps);
+        Some((a + f * (b - a)) as f64)
+    }
+}
+
+/// (Σ a[i]·x[i], Σ b[i]·x[i]) in single precision over slices whose length is a multiple of 8,
+/// eight independent partial sums each (vectorisable).
+#[inline(always)]
+fn dot2(a: &[f32], b: &[f32], x: &[f32]) -> (f32, f32) {
+    (dot8(a, x), dot8(b, x))
+}
+
+/// Σ a[i]·x[i] over slices whose length is a multiple of 8, eight lanes.
+#[inline(always)]
+fn dot8(a: &[f32], x: &[f32]) -> f32 {
+    let mut s = [0.0f32; 8];
+    for (wa, xs) in a.chunks_exact(8).zip(x.chunks_exact(8)) {
+        for j in 0..8 {
+            s[j] += wa[j] * xs[j];
+        }
+    }
+    ((s[0] + s[4]) + (s[1] + s[5])) + ((s[2] + s[6]) + (s[3] + s[7]))
+}
+
+/// Evaluates the kernel at every (fractional sample index, bandwidth ratio) of `points` into
+/// `out`: through the bank of the ratio rounded down to the bank grid in the interior, through
+/// [`Kernel::eval`] at the exact ratio near the ends and where the kernel is too wide.
+///
+/// On x86-64 processors with AVX2 and FMA (detected at run time) the same code is compiled for
+/// those instructions: the bank's dot products then take 8 taps per instruction.
+fn interpolate(
+    kernel: &Kernel,
+    x: &[f32],
+    points: impl Iterator<Item = (f64, f64)>,
+    out: &mut Vec<f64>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the processor supports the features the function is compiled for (checked
+        // just above).
+        unsafe { interpolate_avx2(kernel, x, points, out) };
+        return;
+    }
+    interpolate_portable(kernel, x, points, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn interpolate_avx2(
+    kernel: &Kernel,
+    x: &[f32],
+    points: impl Iterator<Item = (f64, f64)>,
+    out: &mut Vec<f64>,
+) {
+    interpolate_portable(kernel, x, points, out);
+}
+
+#[inline(always)]
+fn interpolate_portable(
+    kernel: &Kernel,
+    x: &[f32],
+    points: impl Iterator<Item = (f64, f64)>,
+    out: &mut Vec<f64>,
+) {
+    // The grid cell [lo, hi) of the current bank, so the logarithm is taken only on a change.
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut bank: Option<std::rc::Rc<Bank>> = None;
+    for (u, ratio) in points {
+        if !(ratio >= lo && ratio < hi) {
+            let q = (ratio.log2() * BANK_RATIOS_PER_OCTAVE).floor() as i64;
+            lo = (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+            hi = ((q + 1) as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+            bank = Bank::cached(kernel, q);
+        }
+        let v = bank.as_ref().and_then(|b| b.eval(x, u));
+        out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio)));
     }
 }
 
@@ -620,7 +870,7 @@ impl Decimator {
     /// y[m] = Σ_k taps[k]·x[m·factor + k − half], m = 0 … ⌊(len − 1)/factor⌋, into `y`
     /// (cleared first); where the taps overhang an end of `x` they are truncated and
     /// renormalised to unit sum.
-    fn apply<T: Copy + Into<f64>>(&self, x: &[T], y: &mut Vec<f64>) {
+    fn apply<T: Copy + Into<f64>>(&self, x: &[T], y: &mut Vec<f32>) {
         let n = x.len();
         let half = self.taps.len() / 2;
         let n_dec = (n - 1) / self.factor + 1;
@@ -629,13 +879,13 @@ impl Decimator {
         for m in 0..n_dec {
             let c = m * self.factor;
             if c >= half && c + half < n {
-                y.push(dot(&self.taps, &x[c - half..=c + half]) as f64);
+                y.push(dot(&self.taps, &x[c - half..=c + half]));
             } else {
                 let lo = c.saturating_sub(half);
                 let hi = (c + half).min(n - 1);
                 let taps = &self.taps[lo + half - c..=hi + half - c];
                 let w: f32 = taps.iter().sum();
-                y.push((dot(taps, &x[lo..=hi]) / w) as f64);
+                y.push(dot(taps, &x[lo..=hi]) / w);
             }
         }
     }
@@ -661,7 +911,7 @@ fn dot<T: Copy + Into<f64>>(a: &[f32], b: &[T]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
-/// The kernel g(z) at scaled offset `z`, computed directly: sinc(π·cutoff·z) times the Kaiser
+/// The kernel g(z) at scaled offset `z`, computed directly: sinc(π·cutoff·z) times the pedestal-free Kaiser
 /// window w(|z| / half_width), zero beyond the window.
 fn exact_kernel(z: f64, half_width: usize, cutoff: f64) -> f64 {
     let r = z.abs() / half_width as f64;
@@ -674,7 +924,9 @@ fn exact_kernel(z: f64, half_width: usize, cutoff: f64) -> f64 {
     } else {
         arg.sin() / arg
     };
-    sinc * bessel_i0(KAISER_BETA * (1.0 - r * r).max(0.0).sqrt()) / bessel_i0(KAISER_BETA)
+    let window = (bessel_i0(KAISER_BETA * (1.0 - r * r).max(0.0).sqrt()) - 1.0)
+        / (bessel_i0(KAISER_BETA) - 1.0);
+    sinc * window
 }
 
 /// ⌈v⌉ for finite v > 0, without a libm call.
@@ -756,10 +1008,10 @@ mod tests {
             })
             .collect();
         let curve = TrackCurve::new(&track, TrackInterp::MonotoneCubic).unwrap();
-        let mut seg = 0;
+        let mut cursor = Cursor::default();
         for i in 0..500 {
             let x = i as f64 * 0.05;
-            let t = curve.invert(x, &mut seg);
+            let t = curve.invert(x, &mut cursor);
             assert!((curve.eval(t) - x).abs() < 1e-9, "x {x} t {t}");
         }
     }
@@ -927,6 +1179,40 @@ mod tests {
                 }
             }
             eprintln!("half_width {half_width} cutoff {cutoff}: max |table − exact| {worst:.2e} (rms {rms:.3})");
+            assert!(worst <= 2e-6 * rms, "half_width {half_width}: {worst}");
+        }
+    }
+
+    /// The polyphase bank (two single-precision rows, interpolated between phases) agrees with
+    /// the direct evaluation of the kernel at the bank's ratio within 2e-6 of the signal rms on
+    /// white noise, at the replay's and the default half width, over the bandwidth ratios the
+    /// replay meets (0.25–1, on the bank grid), in the interior of the signal.
+    #[test]
+    fn bank_matches_exact_kernel() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let x32: Vec<f32> = (0..4000).map(|_| rng.gen_range(-1.0f32..1.0)).collect();
+        let x: Vec<f64> = x32.iter().map(|&v| v as f64).collect();
+        let rms = (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
+        for half_width in [6, 16] {
+            let kernel = Kernel::new(half_width, 0.9);
+            let (mut worst, mut evaluated) = (0.0f64, 0);
+            for _ in 0..40 {
+                let q: i64 = rng.gen_range(-512..=0);
+                let ratio = (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+                let Some(bank) = Bank::new(&kernel, ratio) else {
+                    continue;
+                };
+                for _ in 0..200 {
+                    let u = rng.gen_range(100.0..3900.0);
+                    let fast = bank.eval(&x32, u).expect("interior");
+                    let exact = exact_eval(&x, u, ratio, half_width, 0.9);
+                    worst = worst.max((fast - exact).abs());
+                    evaluated += 1;
+                }
+            }
+            eprintln!("half_width {half_width}: max |bank − exact| {worst:.2e} over {evaluated} outputs (rms {rms:.3})");
+            assert!(evaluated >= 2000, "too few banks fit: {evaluated}");
             assert!(worst <= 2e-6 * rms, "half_width {half_width}: {worst}");
         }
     }
