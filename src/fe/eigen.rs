@@ -100,10 +100,12 @@ pub fn symmetric_eigen(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), FeErr
 /// 1e-9): the blocked multishift QR never returns (its aggressive-early-deflation reordering
 /// loop spins), and the real-Schur eigenvector back-substitution returns vectors with
 /// ‖Au − λu‖ up to 6e-5·‖A‖ for repeated eigenvalues (LAPACK `dgeev`: 3e-13·‖A‖). The
-/// complex Schur form gives 1.5e-14·‖A‖ on the same matrix, so vectors come from the complex
-/// path (3.5 s there), eigenvalues alone from the real one (1.5 s). faer discards the QR's
-/// non-convergence flag, so every pair is checked: ‖Au − λu‖ ≤ 1e-10·‖A‖_F, else
-/// `NoConvergence`.
+/// complex Schur form gives 1.5e-14·‖A‖ on the same matrix. So vectors come from the real
+/// Schur form first (about 2× faster: 2.5 s against 5.3 s on the 1026 × 1026 Suzhou state
+/// matrix, `cargo run --release --example dense_eigen_bench target/fe_bench_suzhou/A.mtx`),
+/// accepted only if every pair passes the residual check, else from the complex Schur form;
+/// eigenvalues alone from the real one. faer discards the QR's non-convergence flag, so every
+/// pair is checked: ‖Au − λu‖ ≤ 1e-10·‖A‖_F, else `NoConvergence`.
 pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat<c64>), FeError> {
     use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
     const PLACE: &str = "eigen::general_eigen";
@@ -160,6 +162,13 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
         }
         return Ok((lambda, Mat::zeros(n, 0)));
     }
+    // Real Schur first (about a third of the complex path's work); its vectors are accepted
+    // only if every pair passes the residual check, else the complex path runs.
+    if let Ok((lambda, v)) =
+        real_schur_pairs(a).and_then(|(lambda, v)| check_pairs(a, &lambda, v).map(|v| (lambda, v)))
+    {
+        return Ok((lambda, v));
+    }
     let ac = Mat::<c64>::from_fn(n, n, |i, j| c64::new(a[(i, j)], 0.0));
     let mut params = <EvdParams as faer::Auto<c64>>::auto();
     params.schur.blocking_threshold = usize::MAX;
@@ -186,6 +195,80 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
     .map_err(|e| failed(format!("{e:?}")))?;
     let sv = s.column_vector();
     let lambda: Vec<c64> = (0..n).map(|i| sv[i]).collect();
+    let v = check_pairs(a, &lambda, v)?;
+    Ok((lambda, v))
+}
+
+/// Eigenpairs from faer's real Schur form (unblocked QR), the vectors unpacked from the real
+/// storage (a complex pair in columns k, k + 1 as real and imaginary part of the eigenvalue
+/// with positive imaginary part; its conjugate's vector is the conjugate).
+fn real_schur_pairs(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<c64>), FeError> {
+    use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
+    const PLACE: &str = "eigen::general_eigen";
+    let n = a.nrows();
+    let failed = |why: String| FeError::NoConvergence {
+        place: PLACE,
+        why: format!("{n}x{n} dense eigen (real Schur): {why}"),
+    };
+    let mut params = <EvdParams as faer::Auto<f64>>::auto();
+    params.schur.blocking_threshold = usize::MAX;
+    let spec = faer::Spec::new(params);
+    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
+    let mut ur = Mat::<f64>::zeros(n, n);
+    let req = evd::evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        Par::Seq,
+        spec,
+    );
+    let mut buf = faer::dyn_stack::MemBuffer::new(req);
+    evd::evd_real(
+        a,
+        s_re.as_mut(),
+        s_im.as_mut(),
+        None,
+        Some(ur.as_mut()),
+        Par::Seq,
+        faer::dyn_stack::MemStack::new(&mut buf),
+        spec,
+    )
+    .map_err(|e| failed(format!("{e:?}")))?;
+    let (re, im) = (s_re.column_vector(), s_im.column_vector());
+    let lambda: Vec<c64> = (0..n).map(|i| c64::new(re[i], im[i])).collect();
+    let mut v = Mat::<c64>::zeros(n, n);
+    let mut k = 0;
+    while k < n {
+        if im[k] == 0.0 {
+            for i in 0..n {
+                v[(i, k)] = c64::new(ur[(i, k)], 0.0);
+            }
+            k += 1;
+        } else {
+            if k + 1 >= n || im[k + 1] != -im[k] || re[k + 1] != re[k] {
+                return Err(failed(format!("eigenvalue {k} has no conjugate partner")));
+            }
+            for i in 0..n {
+                let z = c64::new(ur[(i, k)], ur[(i, k + 1)]);
+                v[(i, k)] = z;
+                v[(i, k + 1)] = z.conj();
+            }
+            k += 2;
+        }
+    }
+    Ok((lambda, v))
+}
+
+/// Normalises every column of `v` to unit 2-norm and checks ‖Au − λu‖ ≤ 1e-10·‖A‖_F for every
+/// pair (faer discards the QR's own non-convergence flag).
+fn check_pairs(a: MatRef<'_, f64>, lambda: &[c64], mut v: Mat<c64>) -> Result<Mat<c64>, FeError> {
+    const PLACE: &str = "eigen::general_eigen";
+    let n = a.nrows();
+    let failed = |why: String| FeError::NoConvergence {
+        place: PLACE,
+        why: format!("{n}x{n} dense eigen: {why}"),
+    };
     for k in 0..n {
         let norm = (0..n).map(|i| v[(i, k)].norm_sqr()).sum::<f64>().sqrt();
         if !(norm > 0.0 && norm.is_finite() && lambda[k].re.is_finite() && lambda[k].im.is_finite())
@@ -196,9 +279,12 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
             v[(i, k)] /= norm;
         }
     }
-    // Residual check (the QR's own non-convergence flag is discarded by faer).
+    // Residual check, A applied to the real and imaginary parts separately.
     let a_norm = a.norm_l2().max(1e-300);
-    let av = &ac * &v;
+    let v_re = Mat::<f64>::from_fn(n, n, |i, k| v[(i, k)].re);
+    let v_im = Mat::<f64>::from_fn(n, n, |i, k| v[(i, k)].im);
+    let (av_re, av_im) = (a * &v_re, a * &v_im);
+    let av = Mat::<c64>::from_fn(n, n, |i, k| c64::new(av_re[(i, k)], av_im[(i, k)]));
     for k in 0..n {
         let r = (0..n)
             .map(|i| (av[(i, k)] - lambda[k] * v[(i, k)]).norm_sqr())
@@ -211,7 +297,7 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
             )));
         }
     }
-    Ok((lambda, v))
+    Ok(v)
 }
 
 /// The `n_modes` modes of K φ = ω² M φ nearest the shift `sigma` (rad²/s²), dense: with
@@ -1456,6 +1542,49 @@ mod tests {
     /// left–right symmetric track. Closed form per chain mode j: ω_j² = 2k(1 − cos(jπ/(N+1))),
     /// λ = −βω²/2 ± iω√(1 − (βω/2)²). All 4N eigenvalues must match and every returned vector
     /// must satisfy A u = λ u to 1e-12·‖A‖ (faer's default real path leaves ~1e-5 here).
+    /// On a matrix with distinct eigenvalues (real and complex), the real-Schur fast path is
+    /// accepted (every pair's residual ≤ 1e-10·‖A‖) and gives the eigenvalues of the complex
+    /// Schur path, conjugate pairs with conjugate vectors.
+    #[test]
+    fn real_schur_path_matches_complex_path() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let n = 120;
+        let a = Mat::<f64>::from_fn(n, n, |_, _| rng.gen_range(-1.0..1.0));
+        let (l_real, v_real) = real_schur_pairs(a.as_ref()).unwrap();
+        let v_real = check_pairs(a.as_ref(), &l_real, v_real).expect("real path accepted");
+        let n_complex = l_real.iter().filter(|z| z.im != 0.0).count();
+        assert!(
+            n_complex >= 20 && n_complex < n,
+            "{n_complex} complex eigenvalues"
+        );
+        for k in 0..n - 1 {
+            if l_real[k].im > 0.0 {
+                assert_eq!(l_real[k + 1], l_real[k].conj());
+                for i in 0..n {
+                    assert_eq!(v_real[(i, k + 1)], v_real[(i, k)].conj());
+                }
+            }
+        }
+        // The complex path, forced, as the oracle of the eigenvalues.
+        let ac = Mat::<c64>::from_fn(n, n, |i, j| c64::new(a[(i, j)], 0.0));
+        let l_cplx = ac.eigenvalues().unwrap();
+        let mut unmatched = l_cplx.clone();
+        for p in &l_real {
+            let (j, d) = unmatched
+                .iter()
+                .enumerate()
+                .map(|(j, q)| (j, (p - q).norm()))
+                .min_by(|x, y| x.1.partial_cmp(&y.1).unwrap())
+                .unwrap();
+            assert!(
+                d < 1e-10 * a.norm_l2(),
+                "{p}: nearest complex-path eigenvalue {d:e} away"
+            );
+            unmatched.swap_remove(j);
+        }
+    }
+
     #[test]
     fn general_eigen_repeated_eigenvalues_closed_form_and_residuals() {
         let (n_chain, k, beta) = (60usize, 4.0e6, 2.0e-5);
@@ -1522,6 +1651,15 @@ mod tests {
                 "pair {c}: residual {r:e}, ‖A‖ {a_norm:e}"
             );
         }
+        // The real-Schur fast path is rejected here by the residual check (faer 0.24.4's
+        // vectors for repeated eigenvalues are wrong), so the result above came from the
+        // complex fallback. Should this start to pass, faer has fixed the defect.
+        let real = real_schur_pairs(a.as_ref())
+            .and_then(|(l, v)| check_pairs(a.as_ref(), &l, v).map(|_| ()));
+        assert!(
+            matches!(real, Err(FeError::NoConvergence { .. })),
+            "real Schur path: {real:?}"
+        );
         // Eigenvalues alone (real path) agree as well.
         let (only, _) = general_eigen(a.as_ref(), false).unwrap();
         let mut only = only;
