@@ -879,15 +879,25 @@ fn si_block_krylov(
             }
         }
     };
-    for c in 0..locked.ncols() {
-        mul_m(locked.col(c), mlocked.col_mut(c));
-    }
+    faer::sparse::linalg::matmul::sparse_dense_matmul(
+        mlocked.as_mut(),
+        faer::Accum::Replace,
+        m.as_ref(),
+        locked,
+        1.0,
+        Par::Seq,
+    );
     // M-orthonormalises the block `w` (n × b) against Q[:, ..cols] (coefficients added to
     // `coef`, (cols) × b, when given) and `locked`, then within itself (modified Gram–Schmidt,
     // twice); returns (orthonormal block, its M-image, R (b × b upper), deficient columns
     // replaced by fresh random directions with a zero R column).
     let mut fresh = 0u64;
+    // n × b work blocks, allocated once per run: fresh multi-megabyte matrices per block step
+    // cost page faults and page clearing comparable to the products themselves.
+    let mut saved = Mat::<f64>::zeros(n, b);
+    let mut scratch_nb = Mat::<f64>::zeros(n, b);
     let mut orthonormalise = |w: &mut Mat<f64>,
+                              mw: &mut Mat<f64>,
                               q: MatRef<'_, f64>,
                               mq: MatRef<'_, f64>,
                               mut coef: Option<faer::MatMut<'_, f64>>,
@@ -895,11 +905,13 @@ fn si_block_krylov(
         faer::ColRef<'_, f64>,
         faer::ColMut<'_, f64>,
     )|
-     -> Result<(Mat<f64>, Mat<f64>), FeError> {
+     -> Result<Mat<f64>, FeError> {
+        use faer::linalg::matmul::matmul;
+        use faer::Accum;
         for _ in 0..2 {
             if q.ncols() > 0 {
                 let c = mq.transpose() * &*w;
-                *w -= q * &c;
+                matmul(w.as_mut(), Accum::Add, q, c.as_ref(), -1.0, Par::Seq);
                 if let Some(cf) = coef.as_mut() {
                     for jj in 0..c.ncols() {
                         for ii in 0..c.nrows() {
@@ -910,22 +922,29 @@ fn si_block_krylov(
             }
             if locked.ncols() > 0 {
                 let c = mlocked.transpose() * &*w;
-                *w -= locked * &c;
+                matmul(w.as_mut(), Accum::Add, locked, c.as_ref(), -1.0, Par::Seq);
             }
         }
         let bw = w.ncols();
         // Within the block: Cholesky QR twice in the M inner product (one M product per
         // column; W = Q R, G = WᵀMW = LLᵀ, Q = W L⁻ᵀ), unless W is nearly rank-deficient
         // (κ(L) > 1e6), then modified Gram–Schmidt below.
-        let saved = w.clone();
-        let mut mw = Mat::<f64>::zeros(n, bw);
-        for c in 0..bw {
-            mul_m(w.col(c), mw.col_mut(c));
-        }
+        let saved = saved.get_mut(.., ..bw);
+        let mut saved = saved;
+        saved.copy_from(&*w);
+        // M W for the whole block at once (M is read once, not once per column).
+        faer::sparse::linalg::matmul::sparse_dense_matmul(
+            mw.as_mut(),
+            Accum::Replace,
+            m.as_ref(),
+            w.as_ref(),
+            1.0,
+            Par::Seq,
+        );
         let mut r_tot = Mat::<f64>::identity(bw, bw);
         let mut chol_ok = true;
         for _ in 0..2 {
-            let g = w.transpose() * &mw;
+            let g = w.transpose() * &*mw;
             let g = Mat::<f64>::from_fn(bw, bw, |i, k| 0.5 * (g[(i, k)] + g[(k, i)]));
             let Ok(llt) = g.llt(Side::Lower) else {
                 chol_ok = false;
@@ -940,12 +959,29 @@ fn si_block_krylov(
             }
             let mut linv = Mat::<f64>::zeros(bw, bw);
             faer::linalg::triangular_inverse::invert_lower_triangular(linv.as_mut(), l, Par::Seq);
-            *w = &*w * linv.transpose();
-            mw = &mw * linv.transpose();
+            let mut tmp = scratch_nb.get_mut(.., ..bw);
+            matmul(
+                tmp.as_mut(),
+                Accum::Replace,
+                w.as_ref(),
+                linv.transpose(),
+                1.0,
+                Par::Seq,
+            );
+            w.copy_from(&tmp);
+            matmul(
+                tmp.as_mut(),
+                Accum::Replace,
+                mw.as_ref(),
+                linv.transpose(),
+                1.0,
+                Par::Seq,
+            );
+            mw.copy_from(&tmp);
             r_tot = l.transpose() * &r_tot;
         }
         if chol_ok {
-            return Ok((r_tot, mw));
+            return Ok(r_tot);
         }
         w.copy_from(&saved);
         let mut r = Mat::<f64>::zeros(bw, bw);
@@ -1002,7 +1038,7 @@ fn si_block_krylov(
                 w.col_mut(c).copy_from(nv.col(0));
             }
         }
-        Ok((r, mw))
+        Ok(r)
     };
     // Start block: random vectors through the operator once (range of (K − σM)⁻¹M).
     let mut w = Mat::<f64>::zeros(n, b);
@@ -1013,20 +1049,28 @@ fn si_block_krylov(
         w.col_mut(c).copy_from(&mc);
     }
     f.solve_in_place(w.as_mut());
-    let (_r0, mw0) = orthonormalise(&mut w, q.get(.., ..0), mq.get(.., ..0), None, &mut mul_m)?;
+    let mut mw = Mat::<f64>::zeros(n, b);
+    orthonormalise(
+        &mut w,
+        &mut mw,
+        q.get(.., ..0),
+        mq.get(.., ..0),
+        None,
+        &mut mul_m,
+    )?;
     q.get_mut(.., 0..b).copy_from(&w);
-    mq.get_mut(.., 0..b).copy_from(&mw0);
+    mq.get_mut(.., 0..b).copy_from(&mw);
     let mut cols = b;
     let first_check = (nev + nev / 2 + b).min(max_cols);
     loop {
         let j0 = cols - b;
         // W = Op Q_j = (K − σM)⁻¹ M Q_j.
-        let mut w = mq.get(.., j0..cols).to_owned();
+        w.copy_from(mq.get(.., j0..cols));
         f.solve_in_place(w.as_mut());
         let coef = h.get_mut(0..cols, j0..cols);
-        let (r, mw) = {
+        let r = {
             let (qv, mqv) = (q.get(.., ..cols), mq.get(.., ..cols));
-            orthonormalise(&mut w, qv, mqv, Some(coef), &mut mul_m)?
+            orthonormalise(&mut w, &mut mw, qv, mqv, Some(coef), &mut mul_m)?
         };
         h.get_mut(cols..cols + b, j0..cols).copy_from(&r);
         let full = cols + b > max_cols;
@@ -1182,7 +1226,8 @@ pub fn modes_below(
     for (si, &(a, b, count)) in slices.iter().enumerate() {
         let f = pencil.ldlt(0.5 * (a + b))?;
         stats.factorisations += 1;
-        let mut found = Mat::<f64>::zeros(n, 0);
+        // The slice's modes so far: the first w2.len() columns (allocated once).
+        let mut found = Mat::<f64>::zeros(n, count);
         let mut w2: Vec<f64> = Vec::new();
         let mut rounds = 0;
         while w2.len() < count {
@@ -1198,26 +1243,26 @@ pub fn modes_below(
                 });
             }
             let seed = opt.seed.wrapping_add((si * 31 + rounds) as u64);
+            let locked = found.get(.., ..w2.len());
             let (ev, vecs) = if opt.block <= 1 {
-                si_lanczos(m, &f, count - w2.len(), found.as_ref(), opt.tol, seed)?
+                si_lanczos(m, &f, count - w2.len(), locked, opt.tol, seed)?
             } else {
-                si_block_krylov(
-                    m,
-                    &f,
-                    count - w2.len(),
-                    found.as_ref(),
-                    opt.tol,
-                    seed,
-                    opt.block,
-                )?
+                si_block_krylov(m, &f, count - w2.len(), locked, opt.tol, seed, opt.block)?
             };
             stats.lanczos_runs += 1;
             rounds += 1;
             let inside: Vec<usize> = (0..ev.len()).filter(|&i| ev[i] >= a && ev[i] < b).collect();
-            let start = found.ncols();
-            found.resize_with(n, start + inside.len(), |_, _| 0.0);
-            for (c, &i) in inside.iter().enumerate() {
-                found.col_mut(start + c).copy_from(vecs.col(i));
+            if w2.len() + inside.len() > count {
+                return Err(FeError::NoConvergence {
+                    place: PLACE,
+                    why: format!(
+                        "slice {si}: {} modes found, Sturm count {count}",
+                        w2.len() + inside.len()
+                    ),
+                });
+            }
+            for &i in &inside {
+                found.col_mut(w2.len()).copy_from(vecs.col(i));
                 w2.push(ev[i]);
             }
         }
