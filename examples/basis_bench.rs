@@ -11,13 +11,14 @@ use common::cpu;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mesh = args.first().cloned().unwrap_or_else(|| "coarse".into());
-    // Each run "BLOCK[:PER_SLICE[:TOL]]" (block size, largest slice, residual tolerance).
+    // Each run "BLOCK[:PER_SLICE[:TOL[:DEFLATE]]]" (block size, largest slice, residual
+    // tolerance, 1/0: deflate the previous slice's modes).
     let specs: Vec<String> = if args.len() > 1 {
         args[1..].to_vec()
     } else {
         vec!["1:60".into(), "8:120".into()]
     };
-    let runs: Vec<(usize, usize, f64)> = specs
+    let runs: Vec<(usize, usize, f64, bool)> = specs
         .iter()
         .map(|a| {
             let p: Vec<&str> = a.split(':').collect();
@@ -25,6 +26,7 @@ fn main() {
                 p[0].parse().expect("block"),
                 p.get(1).map_or(120, |x| x.parse().expect("per slice")),
                 p.get(2).map_or(1e-10, |x| x.parse().expect("tolerance")),
+                p.get(3).is_none_or(|x| *x != "0"),
             )
         })
         .collect();
@@ -42,25 +44,31 @@ fn main() {
     );
     let mut first: Option<Vec<f64>> = None;
     let mut t1 = None;
-    for (b, per, tol) in runs {
+    for (b, per, tol, deflate) in runs {
         let o = SliceOptions {
             block: b,
             max_per_slice: per,
             tol,
+            deflate_previous: deflate,
             ..Default::default()
         };
         let t = cpu();
         let (modes, stats) = modes_below(&model.k0, &model.m, opts.basis_max_hz, o).expect("basis");
         let dt = cpu() - t;
         let base = *t1.get_or_insert(dt);
-        let dev = first.as_ref().map_or(0.0, |f: &Vec<f64>| {
+        let (dev, worst_hz) = first.as_ref().map_or((0.0, 0.0), |f: &Vec<f64>| {
             f.iter()
                 .zip(&modes.omega2)
-                .map(|(a, b)| ((a - b) / a.abs().max(1.0)).abs())
-                .fold(0.0, f64::max)
+                .map(|(a, b)| {
+                    (
+                        ((a - b) / a.abs().max(1.0)).abs(),
+                        a.max(0.0).sqrt() / std::f64::consts::TAU,
+                    )
+                })
+                .fold((0.0, 0.0), |x, y| if y.0 > x.0 { y } else { x })
         });
         println!(
-            "block {b:2}, slices <= {per:3}, tol {tol:.0e}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, max rel. ω² deviation {dev:.1e}",
+            "block {b:2}, slices <= {per:3}, tol {tol:.0e}, deflate previous {deflate}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, max rel. ω² deviation {dev:.1e} (at {worst_hz:.1} Hz)",
             dt,
             base / dt,
             modes.omega2.len(),

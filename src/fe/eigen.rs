@@ -1128,6 +1128,10 @@ pub struct SliceOptions {
     pub seed: u64,
     /// Block size of the shift-invert Krylov iteration (1: single-vector Lanczos).
     pub block: usize,
+    /// Deflate the previous slice's modes in every run of a slice: the modes just below the
+    /// slice, whose shift-inverted eigenvalues are nearly as large as those of the slice's
+    /// lowest modes and slow their convergence, are then projected out.
+    pub deflate_previous: bool,
 }
 
 impl Default for SliceOptions {
@@ -1138,6 +1142,7 @@ impl Default for SliceOptions {
             max_rounds: 4,
             seed: 0x5eed,
             block: 8,
+            deflate_previous: true,
         }
     }
 }
@@ -1159,7 +1164,10 @@ pub struct SliceStats {
 /// into slices of at most `max_per_slice` modes; each slice is solved by shift-invert
 /// block Krylov (`block` > 1) or Lanczos (`block` = 1) at its centre, restarted with deflation
 /// until the slice's count is met (repeated eigenvalues of symmetric models need that).
-/// Shapes are M-orthonormal, ω² ascending. Defaults (block 8, slices ≤ 120 modes) measured
+/// With `deflate_previous` (default) every run of a slice also deflates the previous slice's
+/// modes, which would otherwise compete with the slice's lowest modes (1.07× on the default
+/// Suzhou model, 1.16× on the coarse one, eigenvalues within 1e-12: `basis_bench -- default
+/// 8:120:1e-10:0 8:120`). Shapes are M-orthonormal, ω² ascending. Defaults (block 8, slices ≤ 120 modes) measured
 /// with `examples/basis_bench.rs` against block 1 / slices ≤ 60 on the coarse Suzhou-like
 /// model: 19.8 s against 35.5 s CPU (1.8×), eigenvalues within 7e-6 relative.
 pub fn modes_below(
@@ -1226,8 +1234,19 @@ pub fn modes_below(
     for (si, &(a, b, count)) in slices.iter().enumerate() {
         let f = pencil.ldlt(0.5 * (a + b))?;
         stats.factorisations += 1;
-        // The slice's modes so far: the first w2.len() columns (allocated once).
-        let mut found = Mat::<f64>::zeros(n, count);
+        // Deflated in every run: the previous slice's modes (first `prev` columns), then this
+        // slice's modes found so far (allocated once).
+        let prev = if opt.deflate_previous && si > 0 {
+            slices[si - 1].2
+        } else {
+            0
+        };
+        let mut found = Mat::<f64>::zeros(n, prev + count);
+        if prev > 0 {
+            found
+                .get_mut(.., ..prev)
+                .copy_from(shapes.get(.., filled - prev..filled));
+        }
         let mut w2: Vec<f64> = Vec::new();
         let mut rounds = 0;
         while w2.len() < count {
@@ -1243,7 +1262,7 @@ pub fn modes_below(
                 });
             }
             let seed = opt.seed.wrapping_add((si * 31 + rounds) as u64);
-            let locked = found.get(.., ..w2.len());
+            let locked = found.get(.., ..prev + w2.len());
             let (ev, vecs) = if opt.block <= 1 {
                 si_lanczos(m, &f, count - w2.len(), locked, opt.tol, seed)?
             } else {
@@ -1262,7 +1281,7 @@ pub fn modes_below(
                 });
             }
             for &i in &inside {
-                found.col_mut(w2.len()).copy_from(vecs.col(i));
+                found.col_mut(prev + w2.len()).copy_from(vecs.col(i));
                 w2.push(ev[i]);
             }
         }
@@ -1272,7 +1291,9 @@ pub fn modes_below(
                 why: format!("slice {si}: {} modes found, Sturm count {count}", w2.len()),
             });
         }
-        shapes.get_mut(.., filled..filled + count).copy_from(&found);
+        shapes
+            .get_mut(.., filled..filled + count)
+            .copy_from(found.get(.., prev..));
         omega2.extend_from_slice(&w2);
         filled += count;
     }
@@ -1781,12 +1802,14 @@ mod tests {
                 "Sturm count at {f} Hz"
             );
         }
-        // Single-vector Lanczos (block 1) and block Krylov (2, 3, 7 vectors per block).
-        for block in [1, 2, 3, 7] {
+        // Single-vector Lanczos (block 1) and block Krylov (2, 3, 7 vectors per block), with
+        // and without the previous slice's modes deflated.
+        for (block, deflate_previous) in [(1, true), (2, true), (3, true), (7, true), (3, false)] {
             // Small slices force several shifts and deflated restarts on the repeated pairs.
             let opt = SliceOptions {
                 max_per_slice: 7,
                 block,
+                deflate_previous,
                 ..Default::default()
             };
             let (modes, stats) = modes_below(&k, &m, f_max, opt).unwrap();

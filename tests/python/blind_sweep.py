@@ -12,6 +12,7 @@ after `cargo build --release`:
 from __future__ import annotations
 
 import json
+import os
 import random
 import subprocess
 import sys
@@ -47,7 +48,7 @@ def perturbed(seed: int):
 def main() -> int:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 24
     first = int(sys.argv[2]) if len(sys.argv) > 2 else 200
-    binary = REPO / "target" / "release" / "corrmon"
+    binary = Path(os.environ.get("CORRMON_BIN", REPO / "target" / "release" / "corrmon"))
     failed = 0
     for seed in range(first, first + n):
         case, sc = perturbed(seed)
