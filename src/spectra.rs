@@ -397,11 +397,10 @@ impl SpeedProfile {
         (hi - lo) as f64 / v.len() as f64
     }
 
-    /// True when a time-domain maximum at `f` can be the speed smear of a wavelength-fixed
-    /// component of spatial frequency `n`: `f/n` is inside the passage's speed range and either
-    /// near one of its ends (a smear's edge) or at a speed the train dwelt at (a stationary
-    /// stretch piles the smear up into a line-like bump).
-    pub fn explains(&self, f: f64, n: f64, tol: f64) -> bool {
+    /// True when `f/n` lies inside the passage's (non-degenerate) speed range, widened by the
+    /// relative tolerance `tol`: a time-domain maximum at `f` is then somewhere on the speed
+    /// smear of a wavelength-fixed component of spatial frequency `n`.
+    pub fn within(&self, f: f64, n: f64, tol: f64) -> bool {
         let Some((lo, hi)) = self.range() else {
             return false;
         };
@@ -409,9 +408,21 @@ impl SpeedProfile {
             return false;
         }
         let u = f / n;
-        if u < lo * (1.0 - tol) || u > hi * (1.0 + tol) {
+        u >= lo * (1.0 - tol) && u <= hi * (1.0 + tol)
+    }
+
+    /// True when a time-domain maximum at `f` can be the speed smear of a wavelength-fixed
+    /// component of spatial frequency `n`: `f/n` is inside the passage's speed range and either
+    /// near one of its ends (a smear's edge) or at a speed the train dwelt at (a stationary
+    /// stretch piles the smear up into a line-like bump).
+    pub fn explains(&self, f: f64, n: f64, tol: f64) -> bool {
+        if !self.within(f, n, tol) {
             return false;
         }
+        let Some((lo, hi)) = self.range() else {
+            return false;
+        };
+        let u = f / n;
         // The smear's edges: within a quarter of the speed span (at least 1.5 %) of either end.
         let edge = (0.25 * (hi - lo)).max(0.015 * u);
         let near_edge = (u - lo).abs() <= edge || (u - hi).abs() <= edge;
@@ -562,11 +573,51 @@ fn mark_wheel_flat_comb(
     }
 }
 
+/// A wavelength-fixed line of power P at spatial frequency n, smeared by the speed changes of
+/// a passage, has the time-domain density S(f) = P·p_u(f/n)/n, p_u the time-weighted speed
+/// density: spread over the smear's band it lies far below the line's concentrated level, and
+/// the Welch average of segments, each seeing a short piece of the sweep, leaves humps of a
+/// few dB on that plateau. A time-domain maximum on the smear whose density is at most this
+/// much (dB) above S(f) is such a hump; a real vibration of comparable power stands higher by
+/// the ratio of the smear's band to the Welch bin's noise bandwidth (10 dB for 0.7 against
+/// 1.0 in amplitude over a 160 Hz smear with 5 Hz bins, 7.5 Hz noise bandwidth). A vibration
+/// weaker than that, in the middle of a strong line's smear, is not told from the smear.
+pub const SMEAR_HUMP_MARGIN_DB: f64 = 6.0;
+
+/// Relative half-width of the speed window for the speed density p_u of [`smear_hump`].
+const SMEAR_SPEED_WINDOW: f64 = 0.02;
+
+/// Whether the time-domain maximum at `f` (Hz) is a hump of the speed smear of the distance
+/// line at `n` (cycles/m): see [`SMEAR_HUMP_MARGIN_DB`]. The line's power is the distance
+/// PSD's band power within ±3 bins of n, the time density the highest of the three bins at f.
+/// `None` without both spectra or a speed density.
+pub fn smear_hump(
+    time: Option<&Psd>,
+    dist: Option<&Psd>,
+    speeds: &SpeedProfile,
+    f: f64,
+    n: f64,
+) -> Option<bool> {
+    let (time, dist) = (time?, dist?);
+    let power = dist.band_power(n - 3.0 * dist.bin_width, n + 3.0 * dist.bin_width);
+    let u = f / n;
+    let w = SMEAR_SPEED_WINDOW;
+    let p_u = speeds.fraction_near(u, w) / (2.0 * w * u);
+    let expected = power * p_u / n;
+    let k = (f / time.bin_width).round() as usize;
+    let level = (k.saturating_sub(1)..=k + 1)
+        .filter_map(|i| time.values.get(i))
+        .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    (expected > 0.0 && level.is_finite())
+        .then(|| level <= expected * 10f64.powf(SMEAR_HUMP_MARGIN_DB / 10.0))
+}
+
 /// Merges the two domains' peaks into classified dominant peaks, strongest first.
 ///
 /// A time-domain maximum that a stronger distance-domain component n explains as its speed
-/// smear (see [`SpeedProfile::explains`]) is that component, not a frequency-fixed vibration:
-/// dropped.
+/// smear (see [`SpeedProfile::explains`]: at the smear's edges or a dwell speed), or that lies
+/// anywhere on the smear at the smear's own level ([`smear_hump`]), is that component, not a
+/// frequency-fixed vibration: dropped.
 pub fn merge_peaks(
     time: Option<&Psd>,
     dist: Option<&Psd>,
@@ -632,9 +683,11 @@ pub fn merge_peaks(
         if used_t[i] {
             continue;
         }
-        let smear = d_peaks
-            .iter()
-            .any(|dp| dp.prominence_db >= tp.prominence_db && speeds.explains(tp.x, dp.x, tol));
+        let smear = d_peaks.iter().any(|dp| {
+            (dp.prominence_db >= tp.prominence_db && speeds.explains(tp.x, dp.x, tol))
+                || (speeds.within(tp.x, dp.x, tol)
+                    && smear_hump(time, dist, speeds, tp.x, dp.x).unwrap_or(false))
+        });
         if smear {
             continue;
         }
@@ -725,13 +778,24 @@ mod tests {
     /// A braking passage (20 -> 12 m/s): a spatial sinusoid (corrugation, λ = 50 mm) and a
     /// temporal sinusoid (self-excited, 300 Hz) on broadband noise with a broad P2-like hump.
     fn passage(decel: f64) -> (Passage, f64) {
-        let fs = 20480.0;
-        let v0 = 20.0;
         let dur = if decel > 0.0 { 8.0 / decel } else { 10.0 };
+        passage_with(20.0, -decel, dur, &[(0.050, 1.0)], &[(300.0, 0.7)])
+    }
+
+    /// A passage at speed v0 + accel·t for `dur` s: spatial sinusoids (wavelength m,
+    /// amplitude) and temporal ones (Hz, amplitude) on the broadband noise and hump of
+    /// [`passage`]; returns it with its mean speed.
+    fn passage_with(
+        v0: f64,
+        accel: f64,
+        dur: f64,
+        spatial: &[(f64, f64)],
+        temporal: &[(f64, f64)],
+    ) -> (Passage, f64) {
+        let fs = 20480.0;
         let n = (dur * fs) as usize;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let noise = Normal::new(0.0, 1.0).unwrap();
-        let lambda = 0.050;
         let (w0, z) = (2.0 * std::f64::consts::PI * 70.0, 0.4);
         // Broad hump: white noise through a 2nd-order resonator (Q ≈ 1.25), plus white floor.
         let (mut y1, mut y2) = (0.0, 0.0);
@@ -739,16 +803,20 @@ mod tests {
         let a1 = 2.0 * (-z * w0 * dt).exp() * ((w0 * dt) * (1.0 - z * z).sqrt()).cos();
         let a2 = -(-2.0 * z * w0 * dt).exp();
         let mut samples = Vec::with_capacity(n);
+        let tau = 2.0 * std::f64::consts::PI;
         for i in 0..n {
             let t = i as f64 / fs;
-            let x = v0 * t - 0.5 * decel * t * t;
+            let x = v0 * t + 0.5 * accel * t * t;
             let y = a1 * y1 + a2 * y2 + noise.sample(&mut rng);
             y2 = y1;
             y1 = y;
-            let s = 0.002 * y
-                + 0.2 * noise.sample(&mut rng)
-                + 1.0 * (2.0 * std::f64::consts::PI * x / lambda).sin()
-                + 0.7 * (2.0 * std::f64::consts::PI * 300.0 * t).sin();
+            let mut s = 0.002 * y + 0.2 * noise.sample(&mut rng);
+            for &(lambda, a) in spatial {
+                s += a * (tau * x / lambda).sin();
+            }
+            for &(f, a) in temporal {
+                s += a * (tau * f * t).sin();
+            }
             samples.push(s as f32);
         }
         let track: Vec<TrackPoint> = (0..=(dur * 100.0) as usize)
@@ -756,12 +824,12 @@ mod tests {
                 let t = k as f64 / 100.0;
                 TrackPoint {
                     t,
-                    x: v0 * t - 0.5 * decel * t * t,
-                    v: v0 - decel * t,
+                    x: v0 * t + 0.5 * accel * t * t,
+                    v: v0 + accel * t,
                 }
             })
             .collect();
-        let x_end = v0 * dur - 0.5 * decel * dur * dur;
+        let x_end = v0 * dur + 0.5 * accel * dur * dur;
         let p = Passage {
             section_idx: 0,
             passage_idx: 0,
@@ -787,6 +855,27 @@ mod tests {
             issues: vec![],
         };
         (p, x_end / dur)
+    }
+
+    /// The smear-hump test on the braking passage of
+    /// `braking_separates_wavelength_fixed_from_frequency_fixed` (a 50 mm line smeared over
+    /// 240–400 Hz): the 300 Hz vibration in the middle of the smear stands clear of the smear's
+    /// own level and is no hump, while the smear's level at 260 and 350 Hz is one; off the
+    /// smear there is no speed density and no verdict. (The blind "harder" case with
+    /// seed 402, whose accelerating T2 section showed humps of the gear-mesh smear as
+    /// frequency-fixed peaks, is the regression test `test_blind_regressions.py`.)
+    #[test]
+    fn smear_humps_are_told_from_vibrations_on_the_smear() {
+        let (p, _) = passage(1.0);
+        let s = analyse(&p);
+        let speeds = SpeedProfile::from_track(&p.track);
+        let (t, d) = (s.time_psd.as_ref(), s.distance_psd.as_ref());
+        let hump = |f: f64| smear_hump(t, d, &speeds, f, 20.0).expect("both spectra");
+        assert!(!hump(300.0), "the 300 Hz vibration taken for a hump");
+        assert!(hump(350.0), "the smear's level at 350 Hz not recognised");
+        assert!(hump(260.0), "the smear's level at 260 Hz not recognised");
+        // Off the smear (no speed there) nothing is a hump of it.
+        assert_eq!(smear_hump(t, d, &speeds, 500.0, 20.0), None);
     }
 
     /// The passage analysed with the built-in settings.

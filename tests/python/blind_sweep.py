@@ -45,44 +45,51 @@ def perturbed(seed: int):
     return case, sc
 
 
+def run_case(seed: int, binary: Path) -> tuple[str, list, list[str]]:
+    """Generates the perturbed case of `seed`, replays it with `binary` and applies the checks:
+    (case name, hidden defects, failed checks with their messages)."""
+    case, sc = perturbed(seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        truth = blindgen.generate(sc, work)
+        out = work / "out"
+        proc = subprocess.run(
+            [str(binary), "replay", truth["bag"], "--line", truth["line"]]
+            + ["--out", str(out), "--modes", "off", "--quiet"],
+            capture_output=True,
+            text=True,
+        )
+
+        def records(name):
+            p = out / name
+            return [json.loads(x) for x in p.read_text().splitlines() if x] if p.is_file() else []
+
+        run = {
+            "case": case,
+            "truth": truth,
+            "rc": proc.returncode,
+            "stderr": proc.stderr,
+            "sections": records("sections.jsonl"),
+            "alerts": records("alerts.jsonl"),
+        }
+        bad = []
+        for name in CHECKS:
+            try:
+                getattr(test_blind, name)(run)
+            except AssertionError as e:
+                bad.append(f"{name}: {str(e)[:800]}")
+    hidden = [(c.section, c.rail, f"{c.wavelength_mm} mm", f"{c.amplitude_um} um") for c in sc.corrugations]
+    hidden += [(f.section, f.rail, f"{f.frequency_hz} Hz", f"{f.amplitude_mps2} m/s2") for f in sc.frequency_fixed]
+    return case, hidden, bad
+
+
 def main() -> int:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 24
     first = int(sys.argv[2]) if len(sys.argv) > 2 else 200
     binary = Path(os.environ.get("CORRMON_BIN", REPO / "target" / "release" / "corrmon"))
     failed = 0
     for seed in range(first, first + n):
-        case, sc = perturbed(seed)
-        with tempfile.TemporaryDirectory() as tmp:
-            work = Path(tmp)
-            truth = blindgen.generate(sc, work)
-            out = work / "out"
-            proc = subprocess.run(
-                [str(binary), "replay", truth["bag"], "--line", truth["line"]]
-                + ["--out", str(out), "--modes", "off", "--quiet"],
-                capture_output=True,
-                text=True,
-            )
-
-            def records(name):
-                p = out / name
-                return [json.loads(x) for x in p.read_text().splitlines() if x] if p.is_file() else []
-
-            run = {
-                "case": case,
-                "truth": truth,
-                "rc": proc.returncode,
-                "stderr": proc.stderr,
-                "sections": records("sections.jsonl"),
-                "alerts": records("alerts.jsonl"),
-            }
-            bad = []
-            for name in CHECKS:
-                try:
-                    getattr(test_blind, name)(run)
-                except AssertionError as e:
-                    bad.append(f"{name}: {str(e)[:800]}")
-        hidden = [(c.section, c.rail, f"{c.wavelength_mm} mm", f"{c.amplitude_um} um") for c in sc.corrugations]
-        hidden += [(f.section, f.rail, f"{f.frequency_hz} Hz", f"{f.amplitude_mps2} m/s2") for f in sc.frequency_fixed]
+        case, hidden, bad = run_case(seed, binary)
         print(f"seed {seed} {case}: {hidden}: {'FAIL' if bad else 'ok'}", flush=True)
         for b in bad:
             print("    " + b, flush=True)
