@@ -19,7 +19,7 @@ pub mod track;
 pub mod wheelset;
 
 /// Errors of the FE layer; each message is one line naming the place and what was expected.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum FeError {
     /// A parameter is outside its physical range.
     #[error("fe::{place}: {name} = {value} is outside the allowed range {allowed}")]
@@ -52,6 +52,21 @@ pub enum FeError {
     /// A degree of freedom index is out of range.
     #[error("fe::assemble: constrained DOF {dof} is out of range (model has {n_dof} DOF)")]
     DofOutOfRange { dof: usize, n_dof: usize },
+    /// A wheel carries no load in the curve (quasi-static balance of the centrifugal force,
+    /// gravity and the cant): the contact is lost and there is no wheel–rail model.
+    #[error(
+        "fe::model: the {side} wheel lifts ({load_n:.0} N) at {speed_kmh:.0} km/h on R {radius_m:.0} m \
+         with {superelevation_mm:.0} mm superelevation (equilibrium speed {equilibrium_kmh:.0} km/h); \
+         expected a speed and cant at which both wheels stay loaded"
+    )]
+    WheelLift {
+        side: &'static str,
+        load_n: f64,
+        speed_kmh: f64,
+        radius_m: f64,
+        superelevation_mm: f64,
+        equilibrium_kmh: f64,
+    },
     /// Sparse matrix construction failed.
     #[error("fe::assemble: sparse matrix construction failed ({why})")]
     Sparse { why: String },

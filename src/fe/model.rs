@@ -237,15 +237,18 @@ pub fn build_model(inputs: &SectionInputs, opts: &ModelOptions) -> Result<Model,
     );
     for (side, n) in [("left", nl), ("right", nr)] {
         if n <= 0.0 {
-            return Err(FeError::BadParameter {
-                place: "model::wheel_loads",
-                name: if side == "left" {
-                    "left wheel load (N)"
-                } else {
-                    "right wheel load (N)"
-                },
-                value: n,
-                allowed: "> 0 (the wheel lifts: speed far above the cant's equilibrium)",
+            // Only in a curve (tangent loads are half the axle load each).
+            let radius_m = inputs.curve.map_or(f64::INFINITY, |(r, _)| r);
+            let equilibrium_mps = (G * inputs.superelevation_m * radius_m / (2.0 * half_gauge))
+                .max(0.0)
+                .sqrt();
+            return Err(FeError::WheelLift {
+                side,
+                load_n: n,
+                speed_kmh: inputs.speed_mps * 3.6,
+                radius_m,
+                superelevation_mm: inputs.superelevation_m * 1e3,
+                equilibrium_kmh: equilibrium_mps * 3.6,
             });
         }
     }

@@ -340,3 +340,63 @@ fn every_library_track_form_and_vehicle_assemble() {
         }
     }
 }
+
+/// A wheel that the quasi-static curving balance unloads is a configuration error naming the
+/// speed, radius, cant and equilibrium speed, against the closed form: with centre of gravity
+/// height h_g (1.2 m), half gauge b (≈ 0.75 m between the contact points) the inner wheel
+/// lifts when v²/R − g·h/(2b) ≥ g·b/h_g, i.e. above ≈ 92 km/h on R 100 m with 120 mm cant, and
+/// the equilibrium speed is √(g·h·R/(2b)) ≈ 32 km/h; at 60 km/h both wheels stay loaded.
+#[test]
+fn a_lifting_wheel_is_an_error_naming_speed_cant_and_equilibrium() {
+    let libs = libs();
+    let form = libs.track_forms.forms["dtvi2_short_sleeper"].clone();
+    let vehicle = libs.vehicles.vehicles["beijing_metro_b"].clone();
+    let inputs = |speed_kmh: f64| SectionInputs {
+        track_form: &form,
+        vehicle: &vehicle,
+        curve: Some((100.0, Side::Left)),
+        superelevation_m: 0.12,
+        speed_mps: speed_kmh / 3.6,
+    };
+    let opts = ModelOptions::coarse();
+    let e = match build_model(&inputs(130.0), &opts) {
+        Err(e) => e,
+        Ok(_) => panic!("130 km/h on R 100 m must lift the inner wheel"),
+    };
+    let corrmon::fe::FeError::WheelLift {
+        side,
+        load_n,
+        speed_kmh,
+        radius_m,
+        superelevation_mm,
+        equilibrium_kmh,
+    } = e.clone()
+    else {
+        panic!("not a wheel lift: {e}");
+    };
+    // Outer rail on the left: the right (inner) wheel unloads.
+    assert_eq!(side, "right", "{e}");
+    assert!(load_n <= 0.0, "{e}");
+    assert!((speed_kmh - 130.0).abs() < 1e-9 && radius_m == 100.0, "{e}");
+    assert!((superelevation_mm - 120.0).abs() < 1e-9, "{e}");
+    let b: f64 = 0.75;
+    let v_eq = (9.81 * 0.12 * 100.0 / (2.0 * b)).sqrt() * 3.6;
+    assert!(
+        (equilibrium_kmh - v_eq).abs() < 0.05 * v_eq,
+        "{e} (closed form {v_eq:.1} km/h)"
+    );
+    let line = e.to_string();
+    assert!(
+        !line.contains('\n') && line.contains("130 km/h") && line.contains("R 100 m"),
+        "{line}"
+    );
+    let v_lift = (100.0 * (9.81 * b / 1.2 + 9.81 * 0.12 / (2.0 * b))).sqrt() * 3.6;
+    assert!(
+        v_lift > 60.0 && v_lift < 130.0,
+        "closed-form lift speed {v_lift:.1} km/h"
+    );
+    assert!(
+        build_model(&inputs(60.0), &opts).is_ok(),
+        "60 km/h keeps both wheels loaded"
+    );
+}
