@@ -344,7 +344,7 @@ fn every_library_track_form_and_vehicle_assemble() {
 /// A wheel that the quasi-static curving balance unloads is a configuration error naming the
 /// speed, radius, cant and equilibrium speed, against the closed form: with centre of gravity
 /// height h_g (1.2 m), half gauge b (≈ 0.75 m between the contact points) the inner wheel
-/// lifts when v²/R − g·h/(2b) ≥ g·b/h_g, i.e. above ≈ 92 km/h on R 100 m with 120 mm cant, and
+/// lifts when v²/R − g·h/(2b) ≥ g·b/h_g, i.e. above ≈ 95 km/h on R 100 m with 120 mm cant, and
 /// the equilibrium speed is √(g·h·R/(2b)) ≈ 32 km/h; at 60 km/h both wheels stay loaded.
 #[test]
 fn a_lifting_wheel_is_an_error_naming_speed_cant_and_equilibrium() {
