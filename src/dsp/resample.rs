@@ -202,10 +202,10 @@ pub fn resample_to_distance<T: Sample>(
         decimated,
     } = &mut scratch;
     times.clear();
-    let mut cursor = Cursor::default();
+    let mut seg = 0;
     for i in 0..n_out {
         let x = ((k_first + i as f64) * dx).clamp(x_lo, x_hi);
-        let t = curve.invert(x, &mut cursor);
+        let t = curve.invert(x, &mut seg);
         times.push(t.clamp(t_lo, t_hi));
     }
 
@@ -395,14 +395,14 @@ impl TrackCurve {
         }
     }
 
-    /// Time at which the chainage reaches `x`; `cursor` holds the interval to start searching
-    /// from and is advanced (queries must come in non-decreasing `x`).
-    fn invert(&self, x: f64, cursor: &mut Cursor) -> f64 {
+    /// Time at which the chainage reaches `x`; `seg` is the interval to start searching from
+    /// and is advanced (queries must come in non-decreasing `x`).
+    fn invert(&self, x: f64, seg: &mut usize) -> f64 {
         let last = self.t.len() - 2;
-        while cursor.seg < last && self.c[cursor.seg + 1] <= x {
-            cursor.seg += 1;
+        while *seg < last && self.c[*seg + 1] <= x {
+            *seg += 1;
         }
-        let j = cursor.seg;
+        let j = *seg;
         let (c0, c1) = (self.c[j], self.c[j + 1]);
         let (t0, t1) = (self.t[j], self.t[j + 1]);
         if c1 <= c0 {
@@ -467,13 +467,6 @@ impl TrackCurve {
         }
         t0 + s * (t1 - t0)
     }
-}
-
-/// Search state of [`TrackCurve::invert`] over a sweep of increasing chainage.
-#[derive(Default)]
-struct Cursor {
-    /// Interval to start searching from.
-    seg: usize,
 }
 
 /// Fritsch–Carlson monotone slopes, identical to scipy's `PchipInterpolator`.
@@ -725,19 +718,7 @@ impl Bank {
 /// eight independent partial sums each (vectorisable).
 #[inline(always)]
 fn dot2(a: &[f32], b: &[f32], x: &[f32]) -> (f32, f32) {
-    (dot8(a, x), dot8(b, x))
-}
-
-/// Σ a[i]·x[i] over slices whose length is a multiple of 8, eight lanes.
-#[inline(always)]
-fn dot8(a: &[f32], x: &[f32]) -> f32 {
-    let mut s = [0.0f32; 8];
-    for (wa, xs) in a.chunks_exact(8).zip(x.chunks_exact(8)) {
-        for j in 0..8 {
-            s[j] += wa[j] * xs[j];
-        }
-    }
-    ((s[0] + s[4]) + (s[1] + s[5])) + ((s[2] + s[6]) + (s[3] + s[7]))
+    (dot(a, x), dot(b, x))
 }
 
 /// Evaluates the kernel at every (fractional sample index, bandwidth ratio) of `points` into
@@ -870,7 +851,7 @@ impl Decimator {
     /// y[m] = Σ_k taps[k]·x[m·factor + k − half], m = 0 … ⌊(len − 1)/factor⌋, into `y`
     /// (cleared first); where the taps overhang an end of `x` they are truncated and
     /// renormalised to unit sum.
-    fn apply<T: Copy + Into<f64>>(&self, x: &[T], y: &mut Vec<f32>) {
+    fn apply(&self, x: &[f32], y: &mut Vec<f32>) {
         let n = x.len();
         let half = self.taps.len() / 2;
         let n_dec = (n - 1) / self.factor + 1;
@@ -892,23 +873,25 @@ impl Decimator {
 }
 
 /// Σ a[i]·b[i] over equal-length slices in single precision, with eight independent partial
-/// sums (vectorisable, four lanes per SSE instruction): the samples are f32 in the bags, and
-/// the rounding of a 45-tap sum (≈ 1e-7 of the signal level) stays far below both the
-/// samples' own quantisation in the pass band and the FIR's ripple.
-fn dot<T: Copy + Into<f64>>(a: &[f32], b: &[T]) -> f32 {
-    let mut acc = [0.0f32; 8];
+/// sums (vectorisable: eight lanes per instruction inside [`interpolate`] where it is
+/// compiled for AVX2, four per SSE instruction elsewhere): the samples are f32 in the bags, and the
+/// rounding of a 45-tap sum (≈ 1e-7 of the signal level) stays far below both the samples'
+/// own quantisation in the pass band and the FIR's ripple.
+#[inline(always)]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut s = [0.0f32; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
         for j in 0..8 {
-            acc[j] += x[j] * (y[j].into() as f32);
+            s[j] += x[j] * y[j];
         }
     }
     let mut tail = 0.0;
-    for (x, &y) in ra.iter().zip(rb) {
-        tail += x * (y.into() as f32);
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
     }
-    acc.iter().sum::<f32>() + tail
+    s.iter().sum::<f32>() + tail
 }
 
 /// The kernel g(z) at scaled offset `z`, computed directly: sinc(π·cutoff·z) times the pedestal-free Kaiser
@@ -1008,10 +991,10 @@ mod tests {
             })
             .collect();
         let curve = TrackCurve::new(&track, TrackInterp::MonotoneCubic).unwrap();
-        let mut cursor = Cursor::default();
+        let mut seg = 0;
         for i in 0..500 {
             let x = i as f64 * 0.05;
-            let t = curve.invert(x, &mut cursor);
+            let t = curve.invert(x, &mut seg);
             assert!((curve.eval(t) - x).abs() < 1e-9, "x {x} t {t}");
         }
     }

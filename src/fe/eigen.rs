@@ -128,32 +128,7 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
     };
     let stack = |req| faer::dyn_stack::MemBuffer::new(req);
     if !vectors {
-        let mut params = <EvdParams as faer::Auto<f64>>::auto();
-        params.schur.blocking_threshold = usize::MAX;
-        let spec = faer::Spec::new(params);
-        let mut s_re = faer::diag::Diag::<f64>::zeros(n);
-        let mut s_im = faer::diag::Diag::<f64>::zeros(n);
-        let req = evd::evd_scratch::<f64>(
-            n,
-            ComputeEigenvectors::No,
-            ComputeEigenvectors::No,
-            Par::Seq,
-            spec,
-        );
-        let mut buf = stack(req);
-        evd::evd_real(
-            a,
-            s_re.as_mut(),
-            s_im.as_mut(),
-            None,
-            None,
-            Par::Seq,
-            faer::dyn_stack::MemStack::new(&mut buf),
-            spec,
-        )
-        .map_err(|e| failed(format!("{e:?}")))?;
-        let (re, im) = (s_re.column_vector(), s_im.column_vector());
-        let lambda: Vec<c64> = (0..n).map(|i| c64::new(re[i], im[i])).collect();
+        let (lambda, _) = real_schur(a, false)?;
         if lambda
             .iter()
             .any(|z| !(z.re.is_finite() && z.im.is_finite()))
@@ -199,44 +174,55 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
     Ok((lambda, v))
 }
 
-/// Eigenpairs from faer's real Schur form (unblocked QR), the vectors unpacked from the real
-/// storage (a complex pair in columns k, k + 1 as real and imaginary part of the eigenvalue
-/// with positive imaginary part; its conjugate's vector is the conjugate).
-fn real_schur_pairs(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<c64>), FeError> {
+/// Eigenvalues from faer's real Schur form (unblocked QR) and, with `vectors`, the right
+/// eigenvectors in faer's real storage (see [`real_schur_pairs`]).
+fn real_schur(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Option<Mat<f64>>), FeError> {
     use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
-    const PLACE: &str = "eigen::general_eigen";
     let n = a.nrows();
-    let failed = |why: String| FeError::NoConvergence {
-        place: PLACE,
-        why: format!("{n}x{n} dense eigen (real Schur): {why}"),
-    };
     let mut params = <EvdParams as faer::Auto<f64>>::auto();
     params.schur.blocking_threshold = usize::MAX;
     let spec = faer::Spec::new(params);
     let mut s_re = faer::diag::Diag::<f64>::zeros(n);
     let mut s_im = faer::diag::Diag::<f64>::zeros(n);
-    let mut ur = Mat::<f64>::zeros(n, n);
-    let req = evd::evd_scratch::<f64>(
-        n,
-        ComputeEigenvectors::No,
-        ComputeEigenvectors::Yes,
-        Par::Seq,
-        spec,
-    );
+    let mut ur = vectors.then(|| Mat::<f64>::zeros(n, n));
+    let compute = if vectors {
+        ComputeEigenvectors::Yes
+    } else {
+        ComputeEigenvectors::No
+    };
+    let req = evd::evd_scratch::<f64>(n, ComputeEigenvectors::No, compute, Par::Seq, spec);
     let mut buf = faer::dyn_stack::MemBuffer::new(req);
     evd::evd_real(
         a,
         s_re.as_mut(),
         s_im.as_mut(),
         None,
-        Some(ur.as_mut()),
+        ur.as_mut().map(|u| u.as_mut()),
         Par::Seq,
         faer::dyn_stack::MemStack::new(&mut buf),
         spec,
     )
-    .map_err(|e| failed(format!("{e:?}")))?;
+    .map_err(|e| FeError::NoConvergence {
+        place: "eigen::general_eigen",
+        why: format!("{n}x{n} dense eigen (real Schur): {e:?}"),
+    })?;
     let (re, im) = (s_re.column_vector(), s_im.column_vector());
-    let lambda: Vec<c64> = (0..n).map(|i| c64::new(re[i], im[i])).collect();
+    Ok(((0..n).map(|i| c64::new(re[i], im[i])).collect(), ur))
+}
+
+/// Eigenpairs from faer's real Schur form (unblocked QR), the vectors unpacked from the real
+/// storage (a complex pair in columns k, k + 1 as real and imaginary part of the eigenvalue
+/// with positive imaginary part; its conjugate's vector is the conjugate).
+fn real_schur_pairs(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<c64>), FeError> {
+    let n = a.nrows();
+    let (lambda, ur) = real_schur(a, true)?;
+    let ur = ur.expect("vectors requested");
+    let failed = |why: String| FeError::NoConvergence {
+        place: "eigen::general_eigen",
+        why: format!("{n}x{n} dense eigen (real Schur): {why}"),
+    };
+    let re: Vec<f64> = lambda.iter().map(|z| z.re).collect();
+    let im: Vec<f64> = lambda.iter().map(|z| z.im).collect();
     let mut v = Mat::<c64>::zeros(n, n);
     let mut k = 0;
     while k < n {
