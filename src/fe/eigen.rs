@@ -12,7 +12,7 @@
 //! for comparison: it agrees to 1e-11 but needs a Krylov space of 2× the wanted modes and has
 //! no count check (measurements in `examples/fe_bench.rs`). Complex: the first-order state matrix A = [[0, ω₀I], [−M⁻¹K/ω₀, −M⁻¹C]] (state
 //! [x; ẋ/ω₀], so A's eigenvalues λ are the physical ones, ω₀ only scales) through [`general_eigen`]
-//! (faer, unblocked QR: the blocked default can hang); per mode the effective damping ratio ζ = −2·Re(λ)/|Im(λ)| and the unstable flag
+//! (faer, sequential blocked QR: the parallel path can hang); per mode the effective damping ratio ζ = −2·Re(λ)/|Im(λ)| and the unstable flag
 //! ζ < −1e-5. Units: ω rad/s, f Hz, λ 1/s.
 
 // Dense element and small-matrix kernels read most clearly with explicit indices.
@@ -93,17 +93,19 @@ pub fn symmetric_eigen(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), FeErr
 }
 
 /// Eigenvalues and, with `vectors`, right eigenvectors (unit 2-norm columns; else n × 0) of a
-/// real non-symmetric matrix, by faer's Hessenberg reduction and **unblocked** QR (`lahqr`:
-/// exceptional shifts, bounded iteration count). Two faer 0.24.4 defects rule out the defaults
-/// (both measured on the 1006 × 1006 coarse state matrix of the demo line's tangent
-/// short-sleeper section, whose left–right symmetry gives 139 eigenvalue pairs repeated to
-/// 1e-9): the blocked multishift QR never returns (its aggressive-early-deflation reordering
-/// loop spins), and the real-Schur eigenvector back-substitution returns vectors with
-/// ‖Au − λu‖ up to 6e-5·‖A‖ for repeated eigenvalues (LAPACK `dgeev`: 3e-13·‖A‖). The
-/// complex Schur form gives 1.5e-14·‖A‖ on the same matrix. So vectors come from the real
-/// Schur form first (about 2× faster: 2.5 s against 5.3 s on the 1026 × 1026 Suzhou state
-/// matrix, `cargo run --release --example dense_eigen_bench target/fe_bench_suzhou/A.mtx`),
-/// accepted only if every pair passes the residual check, else from the complex Schur form;
+/// real non-symmetric matrix, by faer's Hessenberg reduction and blocked multishift QR with
+/// aggressive early deflation, **sequential** (`Par::Seq`). faer 0.24.4's parallel path
+/// (`Par::rayon`, which `Mat::eigen()` takes from the global setting) never returns on the
+/// 1006 × 1006 coarse state matrix of the demo line's tangent short-sleeper section (whose
+/// left–right symmetry gives 139 eigenvalue pairs repeated to 1e-9); the same matrix takes
+/// 0.52 s sequentially (an earlier note here blamed the blocked QR itself; the sequential
+/// blocked QR returns on every state matrix we have, the unblocked `lahqr` takes 2.8× longer).
+/// The real-Schur eigenvector back-substitution can return vectors with ‖Au − λu‖ up to
+/// 6e-5·‖A‖ for repeated eigenvalues (LAPACK `dgeev`: 3e-13·‖A‖), where the complex Schur
+/// form gives 1.5e-14·‖A‖. So vectors come from the real Schur form first (0.64 s on the
+/// 1026 × 1026 Suzhou state matrix against scipy's `eig` 0.68 s, one core:
+/// `cargo run --release --example dense_eigen_bench target/fe_bench_suzhou/A.mtx`), accepted
+/// only if every pair passes the residual check, else from the complex Schur form;
 /// eigenvalues alone from the real one. faer discards the QR's non-convergence flag, so every
 /// pair is checked: ‖Au − λu‖ ≤ 1e-10·‖A‖_F, else `NoConvergence`.
 pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat<c64>), FeError> {
@@ -145,9 +147,7 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
         return Ok((lambda, v));
     }
     let ac = Mat::<c64>::from_fn(n, n, |i, j| c64::new(a[(i, j)], 0.0));
-    let mut params = <EvdParams as faer::Auto<c64>>::auto();
-    params.schur.blocking_threshold = usize::MAX;
-    let spec = faer::Spec::new(params);
+    let spec = faer::Spec::new(<EvdParams as faer::Auto<c64>>::auto());
     let mut s = faer::diag::Diag::<c64>::zeros(n);
     let mut v = Mat::<c64>::zeros(n, n);
     let req = evd::evd_scratch::<c64>(
@@ -174,14 +174,12 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
     Ok((lambda, v))
 }
 
-/// Eigenvalues from faer's real Schur form (unblocked QR) and, with `vectors`, the right
+/// Eigenvalues from faer's real Schur form (sequential blocked QR) and, with `vectors`, the right
 /// eigenvectors in faer's real storage (see [`real_schur_pairs`]).
 fn real_schur(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Option<Mat<f64>>), FeError> {
     use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
     let n = a.nrows();
-    let mut params = <EvdParams as faer::Auto<f64>>::auto();
-    params.schur.blocking_threshold = usize::MAX;
-    let spec = faer::Spec::new(params);
+    let spec = faer::Spec::new(<EvdParams as faer::Auto<f64>>::auto());
     let mut s_re = faer::diag::Diag::<f64>::zeros(n);
     let mut s_im = faer::diag::Diag::<f64>::zeros(n);
     let mut ur = vectors.then(|| Mat::<f64>::zeros(n, n));
@@ -210,7 +208,7 @@ fn real_schur(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Option<Mat
     Ok(((0..n).map(|i| c64::new(re[i], im[i])).collect(), ur))
 }
 
-/// Eigenpairs from faer's real Schur form (unblocked QR), the vectors unpacked from the real
+/// Eigenpairs from faer's real Schur form (sequential blocked QR), the vectors unpacked from the real
 /// storage (a complex pair in columns k, k + 1 as real and imaginary part of the eigenvalue
 /// with positive imaginary part; its conjugate's vector is the conjugate).
 fn real_schur_pairs(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<c64>), FeError> {
