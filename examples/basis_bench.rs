@@ -42,6 +42,8 @@ fn main() {
         "{mesh} mesh: {} DOF, modes below {} Hz",
         model.n_dof, opts.basis_max_hz
     );
+    // Relative to max(ω², (2π·1 Hz)²): the zero-energy modes have ω² at round-off level.
+    const FLOOR: f64 = std::f64::consts::TAU * std::f64::consts::TAU;
     let mut first: Option<Vec<f64>> = None;
     let mut t1 = None;
     for (b, per, tol, deflate) in runs {
@@ -61,14 +63,14 @@ fn main() {
                 .zip(&modes.omega2)
                 .map(|(a, b)| {
                     (
-                        ((a - b) / a.abs().max(1.0)).abs(),
+                        ((a - b) / a.abs().max(FLOOR)).abs(),
                         a.max(0.0).sqrt() / std::f64::consts::TAU,
                     )
                 })
                 .fold((0.0, 0.0), |x, y| if y.0 > x.0 { y } else { x })
         });
         println!(
-            "block {b:2}, slices <= {per:3}, tol {tol:.0e}, deflate previous {deflate}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, max rel. ω² deviation {dev:.1e} (at {worst_hz:.1} Hz)",
+            "block {b:2}, slices <= {per:3}, tol {tol:.0e}, deflate previous {deflate}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, max ω² deviation {dev:.1e} relative (floor (2π·1 Hz)²; at {worst_hz:.1} Hz)",
             dt,
             base / dt,
             modes.omega2.len(),

@@ -1121,7 +1121,7 @@ pub struct SliceOptions {
 impl Default for SliceOptions {
     fn default() -> Self {
         SliceOptions {
-            max_per_slice: 120,
+            max_per_slice: 200,
             tol: 1e-10,
             max_rounds: 4,
             seed: 0x5eed,
@@ -1151,9 +1151,11 @@ pub struct SliceStats {
 /// With `deflate_previous` (default) every run of a slice also deflates the previous slice's
 /// modes, which would otherwise compete with the slice's lowest modes (1.07× on the default
 /// Suzhou model, 1.16× on the coarse one, eigenvalues within 1e-12: `basis_bench -- default
-/// 8:120:1e-10:0 8:120`). Shapes are M-orthonormal, ω² ascending. Defaults (block 8, slices ≤ 120 modes) measured
-/// with `examples/basis_bench.rs` against block 1 / slices ≤ 60 on the coarse Suzhou-like
-/// model: 19.8 s against 35.5 s CPU (1.8×), eigenvalues within 7e-6 relative.
+/// 8:120:1e-10:0 8:120`). Shapes are M-orthonormal, ω² ascending. Defaults: block 8 (against
+/// block 1 / slices ≤ 60 on the coarse Suzhou-like model: 19.8 s against 35.5 s CPU, 1.8×,
+/// eigenvalues within 7e-6 relative) and slices ≤ 200 modes (fewer, longer Krylov runs: on the
+/// default Suzhou model 40.5 s against 46.7 s for ≤ 120, 44.3 s for ≤ 240, eigenvalues within
+/// 1e-7 of the (2π·1 Hz)² floor: `basis_bench -- default 8:120 8:200 8:240`).
 pub fn modes_below(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
