@@ -112,10 +112,19 @@ fn load_libs(dir: Option<&std::path::Path>) -> Result<corrmon::config::Libraries
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // A bare `corrmon`: the whole help, on stderr.
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::from(2);
+        }
+        Err(e) if e.use_stderr() => {
+            eprintln!("{}", one_line_usage_error(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            // --help, --version: clap's full text on stdout.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
         }
     };
     match cli.command {
@@ -264,5 +273,74 @@ fn main() -> ExitCode {
                 ExitCode::from(code)
             }
         },
+    }
+}
+
+/// clap's multi-line usage error as one line: the message with its continuation lines, then
+/// the usage line ("corrmon: error: the following required arguments were not provided:
+/// --line <LINE>, <BAG> (usage: corrmon replay --line <LINE> --out <OUT> <BAG>; --help for
+/// more)").
+fn one_line_usage_error(rendered: &str) -> String {
+    let mut message: Vec<String> = Vec::new();
+    let mut usage = None;
+    for line in rendered.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if let Some(u) = line.strip_prefix("Usage:") {
+            usage = Some(u.trim().to_string());
+        } else if line.starts_with("For more information") || line.starts_with("tip:") {
+            continue;
+        } else if usage.is_none() {
+            message.push(line.to_string());
+        }
+    }
+    let mut out = String::from("corrmon: ");
+    if let Some((head, rest)) = message.split_first() {
+        out.push_str(head);
+        if !rest.is_empty() {
+            out.push(' ');
+            out.push_str(&rest.join(", "));
+        }
+    }
+    if let Some(u) = usage {
+        out.push_str(&format!(" (usage: {u}; --help for more)"));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    fn err_line(args: &[&str]) -> String {
+        let Err(e) = Cli::try_parse_from(args) else {
+            panic!("{args:?} parsed");
+        };
+        assert!(e.use_stderr());
+        one_line_usage_error(&e.render().to_string())
+    }
+
+    #[test]
+    fn usage_errors_are_one_line_naming_what_was_expected() {
+        let missing = err_line(&["corrmon", "replay"]);
+        assert!(!missing.contains('\n'), "{missing}");
+        assert_eq!(
+            missing,
+            "corrmon: error: the following required arguments were not provided: \
+             --line <LINE>, --out <OUT>, <BAG> \
+             (usage: corrmon replay --line <LINE> --out <OUT> <BAG>; --help for more)"
+        );
+        let unknown = err_line(&[
+            "corrmon", "replay", "b.mcap", "--line", "l", "--out", "o", "--bogus",
+        ]);
+        assert!(!unknown.contains('\n'), "{unknown}");
+        assert!(
+            unknown.starts_with("corrmon: error: unexpected argument '--bogus' found (usage:"),
+            "{unknown}"
+        );
+        let value = err_line(&["corrmon", "modes", "--line", "l", "--damping", "foo"]);
+        assert!(!value.contains('\n'), "{value}");
+        assert!(
+            value.contains("invalid value 'foo' for '--damping <DAMPING>'"),
+            "{value}"
+        );
+        assert!(value.contains("expected full | none | scale="), "{value}");
     }
 }
