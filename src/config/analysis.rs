@@ -1,7 +1,7 @@
 //! Analysis settings (`config/analysis.yaml`): spectral estimation, peak finding, vehicle
 //! signatures, judgement thresholds and the ISO 3095 roughness limit spectrum.
 
-use super::{yaml_error, ConfigError, Result};
+use super::{parse_yaml, ConfigError, Result};
 use serde::{Deserialize, Serialize};
 
 /// Spectral estimation and peak finding.
@@ -97,7 +97,7 @@ pub struct Analysis {
 
 impl Analysis {
     pub fn parse(file: &str, text: &str) -> Result<Analysis> {
-        let a: Analysis = serde_yaml::from_str(text).map_err(|e| yaml_error(file, e))?;
+        let a: Analysis = parse_yaml(file, text)?;
         a.validate(file)?;
         Ok(a)
     }

@@ -8,7 +8,7 @@
 //! `_pa`, `_kg_per_m3`, `_m4`); fastener and primary-suspension values are per rail seat and
 //! per axle box respectively.
 
-use super::{yaml_error, ConfigError, Result};
+use super::{parse_yaml, ConfigError, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -458,8 +458,7 @@ pub struct VehicleLibrary {
 
 impl VehicleLibrary {
     pub fn parse(file: &str, text: &str) -> Result<VehicleLibrary> {
-        let vehicles: BTreeMap<String, Vehicle> =
-            serde_yaml::from_str(text).map_err(|e| yaml_error(file, e))?;
+        let vehicles: BTreeMap<String, Vehicle> = parse_yaml(file, text)?;
         for (k, v) in &vehicles {
             v.validate(file, k)?;
         }
@@ -475,8 +474,7 @@ pub struct TrackFormLibrary {
 
 impl TrackFormLibrary {
     pub fn parse(file: &str, text: &str) -> Result<TrackFormLibrary> {
-        let forms: BTreeMap<String, TrackForm> =
-            serde_yaml::from_str(text).map_err(|e| yaml_error(file, e))?;
+        let forms: BTreeMap<String, TrackForm> = parse_yaml(file, text)?;
         for (k, v) in &forms {
             v.validate(file, k)?;
         }

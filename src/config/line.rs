@@ -4,7 +4,7 @@
 //! overlapping sections, non-positive radius, a curve without direction, unknown library keys
 //! are errors naming the file and the key.
 
-use super::{yaml_error, ConfigError, Libraries, Result, TrackForm, Vehicle};
+use super::{parse_yaml, ConfigError, Libraries, Result, TrackForm, Vehicle};
 use serde::Deserialize;
 
 /// Curve direction, seen in the direction of increasing chainage.
@@ -299,7 +299,7 @@ impl Line {
 
     /// Parses and validates line YAML text; `file` names it in errors.
     pub fn parse(file: &str, text: &str, libs: &Libraries) -> Result<Line> {
-        let raw: RawLine = serde_yaml::from_str(text).map_err(|e| yaml_error(file, e))?;
+        let raw: RawLine = parse_yaml(file, text)?;
         let err = |k: String, m: String| Err(ConfigError::new(file, k, m));
         if raw.line_id.trim().is_empty() {
             return err("line_id".into(), "must be a non-empty string".into());

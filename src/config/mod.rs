@@ -115,6 +115,15 @@ impl Libraries {
     }
 }
 
+/// Deserialises a YAML document, refusing duplicate mapping keys anywhere in it (typed maps
+/// such as `support_parameters` or the library's form keys would otherwise keep the last
+/// value silently): the document is read as a `serde_yaml::Value` first, whose mappings
+/// reject a repeated key with its line and column.
+pub(crate) fn parse_yaml<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<T> {
+    serde_yaml::from_str::<serde_yaml::Value>(text).map_err(|e| yaml_error(file, e))?;
+    serde_yaml::from_str(text).map_err(|e| yaml_error(file, e))
+}
+
 /// Turns a serde_yaml error into a ConfigError naming the file and the YAML path.
 pub(crate) fn yaml_error(file: &str, e: serde_yaml::Error) -> ConfigError {
     let key = e
@@ -272,6 +281,37 @@ mod tests {
 
     /// `--config DIR` must be a directory holding at least one library file (a mistyped path
     /// silently computing with the built-in libraries would cache tables nobody asked for).
+    #[test]
+    fn duplicate_keys_are_errors_naming_file_path_and_key() {
+        // A repeated key in the line: serde's struct check would catch it, the map-typed
+        // ones below it would not (the last value won silently).
+        let e = bad(&GOOD.replace("vehicle: metro_b\n", "vehicle: metro_b\nvehicle: metro_a\n"));
+        assert!(
+            e.starts_with("bad.yaml: ") && e.contains("duplicate entry with key \"vehicle\""),
+            "{e}"
+        );
+        let forms = crate::config::DEFAULT_TRACK_FORMS;
+        let first = forms
+            .find("support_parameters:\n")
+            .expect("a form with parameters");
+        let start = first + "support_parameters:\n".len();
+        let end = start + forms[start..].find('\n').unwrap() + 1;
+        let entry = &forms[start..end];
+        let doubled = format!("{}{entry}{}", &forms[..end], &forms[end..]);
+        let e = library::TrackFormLibrary::parse("forms.yaml", &doubled)
+            .unwrap_err()
+            .to_string();
+        let key = entry.trim().split(':').next().unwrap();
+        assert!(
+            e.starts_with("forms.yaml: line ")
+                && e.contains(".support_parameters: duplicate entry with key")
+                && e.contains(key),
+            "{e}"
+        );
+        // The same text without the repeat loads.
+        assert!(library::TrackFormLibrary::parse("forms.yaml", forms).is_ok());
+    }
+
     #[test]
     fn config_dir_must_exist_and_hold_a_library() {
         let e = Libraries::load_dir(Path::new("/nonexistent/corrmon-config"))
