@@ -254,12 +254,17 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         // Wheel-flat combs are looked for on axle-box sensors (the wheel above them).
                         let circumference = (p.sensor.location == Location::AxleBox)
                             .then(|| line.vehicle.wheel_circumference_m());
+                        // Wayside sensors: segments no longer than the bogie wheelbase.
+                        let cap = (p.sensor.location == Location::Rail)
+                            .then(|| crate::spectra::rail_segment_cap_m(&line.vehicle))
+                            .flatten();
                         let result = analyser
                             .analyse(
                                 &p,
                                 &analysis.spectra,
                                 &analysis.roughness_limit,
                                 circumference,
+                                cap,
                             )
                             .map_err(|e| e.to_string());
                         if let Err(e) = &result {

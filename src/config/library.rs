@@ -69,6 +69,17 @@ impl Vehicle {
         2.0 * std::f64::consts::PI * self.wheel_radius_m
     }
 
+    /// Smallest distance between two of the vehicle's wheelsets, m (the bogie wheelbase; None
+    /// with fewer than two wheelsets).
+    pub fn min_wheelset_spacing_m(&self) -> Option<f64> {
+        let mut x = self.wheelset_offsets_m.clone();
+        x.sort_by(f64::total_cmp);
+        x.windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|d| *d > 0.0)
+            .min_by(f64::total_cmp)
+    }
+
     /// Wavelength of the gear-mesh excitation, m (None for a trailer).
     pub fn gear_mesh_wavelength_m(&self) -> Option<f64> {
         self.gear_teeth
