@@ -507,6 +507,12 @@ pub struct ShiftedPencil {
     kv: Vec<f64>,
     mv: Vec<f64>,
     symbolic: SymbolicCholesky<usize>,
+    /// Factor value buffers of dropped factorisations, reused by the next one: a fresh
+    /// 200 MB buffer per shift costs page faults and kernel page clearing comparable to a
+    /// third of the factorisation.
+    spare: std::sync::Mutex<Vec<Vec<f64>>>,
+    /// The numeric factorisation's scratch, likewise kept.
+    scratch: std::sync::Mutex<Option<MemBuffer>>,
 }
 
 /// A numeric LDLᵀ factorisation of K − σM with its inertia.
@@ -559,6 +565,8 @@ impl ShiftedPencil {
             mv: mp.val().to_vec(),
             pattern: kp,
             symbolic,
+            spare: std::sync::Mutex::new(Vec::new()),
+            scratch: std::sync::Mutex::new(None),
         })
     }
 
@@ -585,25 +593,40 @@ impl ShiftedPencil {
     pub fn ldlt(&self, sigma: f64) -> Result<ShiftedFactor<'_>, FeError> {
         let a_vals = self.shifted_values(sigma);
         let a = SparseColMatRef::new(self.pattern.symbolic(), &a_vals);
-        let mut values = vec![0.0; self.symbolic.len_val()];
+        let len = self.symbolic.len_val();
+        let mut values = match self.spare.lock().ok().and_then(|mut s| s.pop()) {
+            Some(mut v) => {
+                v.clear();
+                v.resize(len, 0.0);
+                v
+            }
+            None => vec![0.0; len],
+        };
         let req = self
             .symbolic
             .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
-        let mut buf = MemBuffer::new(req);
-        self.symbolic
+        // The factorisation's scratch, kept for the next one (same symbolic, same size).
+        let mut scratch = self.scratch.lock().ok().and_then(|mut s| s.take());
+        let buf = scratch.get_or_insert_with(|| MemBuffer::new(req));
+        let factored = self
+            .symbolic
             .factorize_numeric_ldlt(
                 &mut values,
                 a,
                 Side::Lower,
                 faer::linalg::cholesky::ldlt::factor::LdltRegularization::default(),
                 Par::Seq,
-                MemStack::new(&mut buf),
+                MemStack::new(buf),
                 Default::default(),
             )
-            .map_err(|e| FeError::NoConvergence {
-                place: "eigen::ShiftedPencil::ldlt",
-                why: format!("LDLT of K - sigma*M failed at sigma = {sigma:e} ({e:?})"),
-            })?;
+            .map(|_| ());
+        if let Ok(mut s) = self.scratch.lock() {
+            *s = scratch;
+        }
+        factored.map_err(|e| FeError::NoConvergence {
+            place: "eigen::ShiftedPencil::ldlt",
+            why: format!("LDLT of K - sigma*M failed at sigma = {sigma:e} ({e:?})"),
+        })?;
         let mut negatives = 0usize;
         let mut bad = None;
         let mut visit = |d: f64| {
@@ -633,6 +656,7 @@ impl ShiftedPencil {
             }
         }
         if let Some(d) = bad {
+            self.give_back(values);
             return Err(FeError::NoConvergence {
                 place: "eigen::ShiftedPencil::ldlt",
                 why: format!("pivot {d:e} at sigma = {sigma:e} (shift on an eigenvalue?)"),
@@ -649,6 +673,21 @@ impl ShiftedPencil {
     /// Sturm count: the number of eigenvalues ω² < `sigma`.
     pub fn count_below(&self, sigma: f64) -> Result<usize, FeError> {
         Ok(self.ldlt(sigma)?.negatives)
+    }
+
+    /// Keeps a factor value buffer for the next factorisation (at most two are kept).
+    fn give_back(&self, values: Vec<f64>) {
+        if let Ok(mut s) = self.spare.lock() {
+            if s.len() < 2 {
+                s.push(values);
+            }
+        }
+    }
+}
+
+impl Drop for ShiftedFactor<'_> {
+    fn drop(&mut self) {
+        self.pencil.give_back(std::mem::take(&mut self.values));
     }
 }
 
@@ -825,6 +864,7 @@ fn si_block_krylov(
     tol: f64,
     seed: u64,
     block: usize,
+    work: &mut KrylovWork,
 ) -> Result<(Vec<f64>, Mat<f64>), FeError> {
     const PLACE: &str = "eigen::si_block_krylov";
     let n = m.nrows();
@@ -841,12 +881,18 @@ fn si_block_krylov(
             why: format!("no room for a block of {b} vectors"),
         });
     }
-    let mut cap = (2 * nev + 2 * b).min(max_cols);
+    // Room for about 4 basis vectors per wanted mode (3.3 measured on the section models), so
+    // the blocks rarely grow (each growth copies them into fresh memory).
+    let mut cap = (4 * nev + 2 * b).min(max_cols);
     cap -= cap % b;
-    let mut q = Mat::<f64>::zeros(n, cap);
-    let mut mq = Mat::<f64>::zeros(n, cap);
-    let mut h = Mat::<f64>::zeros(cap + b, cap);
-    let mut mlocked = Mat::<f64>::zeros(n, locked.ncols());
+    // The big blocks come from `work` (kept across runs and slices; every column is written
+    // before it is read, H is cleared).
+    let KrylovWork { q, mq, mlocked, h } = work;
+    q.resize_with(n, cap, |_, _| 0.0);
+    mq.resize_with(n, cap, |_, _| 0.0);
+    h.resize_with(cap + b, cap, |_, _| 0.0);
+    h.fill(0.0);
+    mlocked.resize_with(n, locked.ncols(), |_, _| 0.0);
     let mut tmp = vec![0.0; n];
     // y = M x, straight into the output column when both are contiguous (columns of a Mat).
     let mut mul_m = |src: faer::ColRef<'_, f64>, dst: faer::ColMut<'_, f64>| {
@@ -1099,6 +1145,25 @@ fn si_block_krylov(
     }
 }
 
+/// Work blocks of [`si_block_krylov`] kept across its runs (n × columns; growing only).
+struct KrylovWork {
+    q: Mat<f64>,
+    mq: Mat<f64>,
+    mlocked: Mat<f64>,
+    h: Mat<f64>,
+}
+
+impl KrylovWork {
+    fn new() -> Self {
+        KrylovWork {
+            q: Mat::new(),
+            mq: Mat::new(),
+            mlocked: Mat::new(),
+            h: Mat::new(),
+        }
+    }
+}
+
 /// Options of [`modes_below`].
 #[derive(Debug, Clone, Copy)]
 pub struct SliceOptions {
@@ -1217,6 +1282,8 @@ pub fn modes_below(
     let mut omega2: Vec<f64> = Vec::with_capacity(n_top);
     let mut shapes = Mat::<f64>::zeros(n, n_top);
     let mut filled = 0usize;
+    let mut work = KrylovWork::new();
+    let mut found = Mat::<f64>::zeros(n, 0);
     for (si, &(a, b, count)) in slices.iter().enumerate() {
         let f = pencil.ldlt(0.5 * (a + b))?;
         stats.factorisations += 1;
@@ -1227,7 +1294,8 @@ pub fn modes_below(
         } else {
             0
         };
-        let mut found = Mat::<f64>::zeros(n, prev + count);
+        // One block for every slice (columns written before they are read).
+        found.resize_with(n, prev + count, |_, _| 0.0);
         if prev > 0 {
             found
                 .get_mut(.., ..prev)
@@ -1252,7 +1320,16 @@ pub fn modes_below(
             let (ev, vecs) = if opt.block <= 1 {
                 si_lanczos(m, &f, count - w2.len(), locked, opt.tol, seed)?
             } else {
-                si_block_krylov(m, &f, count - w2.len(), locked, opt.tol, seed, opt.block)?
+                si_block_krylov(
+                    m,
+                    &f,
+                    count - w2.len(),
+                    locked,
+                    opt.tol,
+                    seed,
+                    opt.block,
+                    &mut work,
+                )?
             };
             stats.lanczos_runs += 1;
             rounds += 1;
