@@ -861,9 +861,8 @@ fn si_block_krylov(
     f: &ShiftedFactor<'_>,
     nev: usize,
     locked: MatRef<'_, f64>,
-    tol: f64,
+    (tol, block): (f64, usize),
     seed: u64,
-    block: usize,
     work: &mut KrylovWork,
 ) -> Result<(Vec<f64>, Mat<f64>), FeError> {
     const PLACE: &str = "eigen::si_block_krylov";
@@ -1325,9 +1324,8 @@ pub fn modes_below(
                     &f,
                     count - w2.len(),
                     locked,
-                    opt.tol,
+                    (opt.tol, opt.block),
                     seed,
-                    opt.block,
                     &mut work,
                 )?
             };
