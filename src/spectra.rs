@@ -148,6 +148,9 @@ impl Analyser {
             settings,
         );
         let mut peaks = peaks;
+        if segment_cap_m.is_some() {
+            mark_indistinguishable(&mut peaks, passage, settings);
+        }
         if let (Some(c), Some(d)) = (wheel_circumference_m, comb_psd.as_ref()) {
             mark_wheel_flat_comb(&mut peaks, d, time_psd.as_ref(), c, &speeds, settings);
         }
@@ -631,6 +634,29 @@ pub fn smear_hump(
 /// smear (see [`SpeedProfile::explains`]: at the smear's edges or a dwell speed), or that lies
 /// anywhere on the smear at the smear's own level ([`smear_hump`]), is that component, not a
 /// frequency-fixed vibration: dropped.
+/// A wayside passage (distance segments capped at the wheelbase, so coarser there than the
+/// time domain's bins) cannot be classified by comparing the two domains' prominences, and at
+/// a nearly constant speed (spread below `same_peak_tolerance` of the mean) the two
+/// hypotheses — f = v/λ or f fixed — predict the same line anyway: a peak seen in both domains
+/// is then `Indeterminate`.
+fn mark_indistinguishable(peaks: &mut [DominantPeak], passage: &Passage, s: &SpectraSettings) {
+    let (lo, hi) = passage
+        .track
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
+            (a.min(q.v), b.max(q.v))
+        });
+    let v = passage.mean_speed_mps;
+    if !(hi >= lo && v > 0.0 && (hi - lo) / v < s.same_peak_tolerance) {
+        return;
+    }
+    for p in peaks.iter_mut() {
+        if p.time_prominence_db.is_some() && p.distance_prominence_db.is_some() {
+            p.kind = PeakKind::Indeterminate;
+        }
+    }
+}
+
 /// The distance-domain segment cap for a wayside rail sensor: the vehicle's smallest wheelset
 /// spacing (the bogie wheelbase). A rail sensor hears each wheel only while it is within a
 /// few metres (the rail's decay length), so its corrugation line is a sum of short bursts, one
@@ -1016,6 +1042,8 @@ mod tests {
                 run(None).peaks[0].wavelength_mm
             );
             assert!(err.abs() < 0.02, "λ {lambda}: strongest peak {top:?}");
+            // Constant speed: one wayside passage cannot tell f = v/λ from a fixed f.
+            assert_eq!(top.kind, PeakKind::Indeterminate, "{top:?}");
         }
     }
 
