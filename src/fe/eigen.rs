@@ -141,9 +141,7 @@ pub fn general_eigen(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Mat
     }
     // Real Schur first (about a third of the complex path's work); its vectors are accepted
     // only if every pair passes the residual check, else the complex path runs.
-    if let Ok((lambda, v)) =
-        real_schur_pairs(a).and_then(|(lambda, v)| check_pairs(a, &lambda, v).map(|v| (lambda, v)))
-    {
+    if let Ok((lambda, v)) = real_schur_pairs(a) {
         return Ok((lambda, v));
     }
     let ac = Mat::<c64>::from_fn(n, n, |i, j| c64::new(a[(i, j)], 0.0));
@@ -210,7 +208,9 @@ fn real_schur(a: MatRef<'_, f64>, vectors: bool) -> Result<(Vec<c64>, Option<Mat
 
 /// Eigenpairs from faer's real Schur form (sequential blocked QR), the vectors unpacked from the real
 /// storage (a complex pair in columns k, k + 1 as real and imaginary part of the eigenvalue
-/// with positive imaginary part; its conjugate's vector is the conjugate).
+/// with positive imaginary part; its conjugate's vector is the conjugate), unit 2-norm, each
+/// checked as in [`check_pairs`] (‖Au − λu‖ ≤ 1e-10·‖A‖_F) on the real storage: one real
+/// product A·U, and a conjugate's residual is its partner's.
 fn real_schur_pairs(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<c64>), FeError> {
     let n = a.nrows();
     let (lambda, ur) = real_schur(a, true)?;
@@ -221,20 +221,52 @@ fn real_schur_pairs(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<c64>), FeError>
     };
     let re: Vec<f64> = lambda.iter().map(|z| z.re).collect();
     let im: Vec<f64> = lambda.iter().map(|z| z.im).collect();
+    let a_norm = a.norm_l2().max(1e-300);
+    let au = a * &ur;
+    let check = |k: usize, r: f64, norm: f64| {
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(failed(format!("eigenpair {k} is zero or not finite")));
+        }
+        let r = r / norm;
+        if r.is_nan() || r > 1e-10 * a_norm {
+            return Err(failed(format!(
+                "pair {k} (λ = {:.6e}{:+.6e}i) has residual {r:.1e} for ‖A‖ {a_norm:.1e}",
+                re[k], im[k]
+            )));
+        }
+        Ok(1.0 / norm)
+    };
     let mut v = Mat::<c64>::zeros(n, n);
     let mut k = 0;
     while k < n {
+        if !(re[k].is_finite() && im[k].is_finite()) {
+            return Err(failed(format!("eigenvalue {k} is not finite")));
+        }
         if im[k] == 0.0 {
+            let (mut r, mut norm) = (0.0, 0.0);
             for i in 0..n {
-                v[(i, k)] = c64::new(ur[(i, k)], 0.0);
+                r += (au[(i, k)] - re[k] * ur[(i, k)]).powi(2);
+                norm += ur[(i, k)].powi(2);
+            }
+            let s = check(k, r.sqrt(), norm.sqrt())?;
+            for i in 0..n {
+                v[(i, k)] = c64::new(ur[(i, k)] * s, 0.0);
             }
             k += 1;
         } else {
             if k + 1 >= n || im[k + 1] != -im[k] || re[k + 1] != re[k] {
                 return Err(failed(format!("eigenvalue {k} has no conjugate partner")));
             }
+            let (mut r, mut norm) = (0.0, 0.0);
             for i in 0..n {
                 let z = c64::new(ur[(i, k)], ur[(i, k + 1)]);
+                let az = c64::new(au[(i, k)], au[(i, k + 1)]);
+                r += (az - lambda[k] * z).norm_sqr();
+                norm += z.norm_sqr();
+            }
+            let s = check(k, r.sqrt(), norm.sqrt())?;
+            for i in 0..n {
+                let z = c64::new(ur[(i, k)], ur[(i, k + 1)]) * s;
                 v[(i, k)] = z;
                 v[(i, k + 1)] = z.conj();
             }
