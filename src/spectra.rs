@@ -149,7 +149,7 @@ impl Analyser {
         );
         let mut peaks = peaks;
         if segment_cap_m.is_some() {
-            mark_indistinguishable(&mut peaks, passage, settings);
+            mark_indistinguishable(&mut peaks, &speeds, v, settings);
         }
         if let (Some(c), Some(d)) = (wheel_circumference_m, comb_psd.as_ref()) {
             mark_wheel_flat_comb(&mut peaks, d, time_psd.as_ref(), c, &speeds, settings);
@@ -639,15 +639,16 @@ pub fn smear_hump(
 /// a nearly constant speed (spread below `same_peak_tolerance` of the mean) the two
 /// hypotheses — f = v/λ or f fixed — predict the same line anyway: a peak seen in both domains
 /// is then `Indeterminate`.
-fn mark_indistinguishable(peaks: &mut [DominantPeak], passage: &Passage, s: &SpectraSettings) {
-    let (lo, hi) = passage
-        .track
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
-            (a.min(q.v), b.max(q.v))
-        });
-    let v = passage.mean_speed_mps;
-    if !(hi >= lo && v > 0.0 && (hi - lo) / v < s.same_peak_tolerance) {
+fn mark_indistinguishable(
+    peaks: &mut [DominantPeak],
+    speeds: &SpeedProfile,
+    v: f64,
+    s: &SpectraSettings,
+) {
+    let Some((lo, hi)) = speeds.range() else {
+        return;
+    };
+    if !(v > 0.0 && (hi - lo) / v < s.same_peak_tolerance) {
         return;
     }
     for p in peaks.iter_mut() {
@@ -882,17 +883,31 @@ mod tests {
             })
             .collect();
         let x_end = v0 * dur + 0.5 * accel * dur * dur;
-        let p = Passage {
+        let sensor = SensorInfo {
+            sensor_id: "s".into(),
+            location: Location::AxleBox,
+            side: Side::Left,
+            axis: 0,
+            wheelset: 1,
+            mount_chainage_m: f64::NAN,
+        };
+        let p = one_segment_passage(sensor, samples, fs, track, dur, x_end / dur);
+        (p, x_end / dur)
+    }
+
+    /// A complete passage of one contiguous segment from t = 0 to `dur`.
+    fn one_segment_passage(
+        sensor: SensorInfo,
+        samples: Vec<f32>,
+        fs: f64,
+        track: Vec<TrackPoint>,
+        dur: f64,
+        mean_speed_mps: f64,
+    ) -> Passage {
+        Passage {
             section_idx: 0,
             passage_idx: 0,
-            sensor: SensorInfo {
-                sensor_id: "s".into(),
-                location: Location::AxleBox,
-                side: Side::Left,
-                axis: 0,
-                wheelset: 1,
-                mount_chainage_m: f64::NAN,
-            },
+            sensor,
             t_start: 0.0,
             t_end: dur,
             segments: vec![Segment {
@@ -901,12 +916,11 @@ mod tests {
                 samples,
             }],
             track,
-            mean_speed_mps: x_end / dur,
+            mean_speed_mps,
             decided_log_time_ns: 0,
             complete: true,
             issues: vec![],
-        };
-        (p, x_end / dur)
+        }
     }
 
     /// The smear-hump test on the braking passage of
@@ -980,30 +994,15 @@ mod tests {
                 }
             })
             .collect();
-        Passage {
-            section_idx: 0,
-            passage_idx: 0,
-            sensor: SensorInfo {
-                sensor_id: "rail".into(),
-                location: Location::Rail,
-                side: Side::Left,
-                axis: 0,
-                wheelset: 0,
-                mount_chainage_m: x_s,
-            },
-            t_start: 0.0,
-            t_end: dur,
-            segments: vec![Segment {
-                t0: 0.0,
-                sample_rate_hz: fs,
-                samples,
-            }],
-            track,
-            mean_speed_mps: v,
-            decided_log_time_ns: 0,
-            complete: true,
-            issues: vec![],
-        }
+        let sensor = SensorInfo {
+            sensor_id: "rail".into(),
+            location: Location::Rail,
+            side: Side::Left,
+            axis: 0,
+            wheelset: 0,
+            mount_chainage_m: x_s,
+        };
+        one_segment_passage(sensor, samples, fs, track, dur, v)
     }
 
     /// The wheelbase's array factor: with the demo vehicle's offsets (0, 2.2, 12.6, 14.8 m)
