@@ -4,8 +4,10 @@
 //! large ones. Production for large models: [`modes_below`], all modes below a frequency by
 //! spectrum slicing — Sturm counts from the inertia of sparse LDLᵀ factorisations of K − σM
 //! (faer's supernodal/simplicial LDLᵀ, AMD ordering, one symbolic analysis for every shift),
-//! then per slice shift-invert block Krylov (block Lanczos, 8 vectors per block, full
-//! reorthogonalisation) in the M inner product at the slice centre, restarted with deflation
+//! (neighbouring slices merged up to the slice size), then per slice shift-invert block Krylov
+//! (block Lanczos, 12 vectors per block, full reorthogonalisation: a local pass against the
+//! last two blocks, then one classical Gram–Schmidt pass against all, repeated only when it
+//! removed more than 1 − 1/√2 of a column's norm) in the M inner product at the slice centre, restarted with deflation
 //! until the slice's Sturm count is met (finds repeated eigenvalues of symmetric models); a missing mode is a `NoConvergence` error naming the slice. faer's matrix-free
 //! Krylov–Schur (`matrix_free::eigen::partial_self_adjoint_eigen`) is wrapped in
 //! [`krylov_schur_lowest`] (symmetric operator L⁻¹PMPᵀL⁻ᵀ, single shift below the spectrum)
@@ -885,7 +887,8 @@ fn si_lanczos(
 /// solves (K − σM) W = M Q_j for a block of `block` vectors at once (faer's supernodal
 /// triangular solves are memory-bound for one vector: measured 18 ms per vector alone, 4.2 ms
 /// in blocks of 8 on a 40k-DOF section model, `examples/rhs_bench.rs`). The Gram–Schmidt
-/// coefficients (twice, M inner product) form the projected matrix T = Qᵀ M Op Q; Ritz pairs
+/// coefficients (local pass, full pass, a second full pass only where needed; M inner product)
+/// form the projected matrix T = Qᵀ M Op Q; Ritz pairs
 /// (θ, Q s) converge when ‖R_{k+1} s_k‖ ≤ tol·|θ| (the block residual of the Krylov
 /// relation). Returns (ω² = σ + 1/θ, shapes), unsorted, converged pairs only.
 fn si_block_krylov(
@@ -893,7 +896,7 @@ fn si_block_krylov(
     f: &ShiftedFactor<'_>,
     nev: usize,
     locked: MatRef<'_, f64>,
-    (tol, block): (f64, usize),
+    (tol, block, always_twice): (f64, usize, bool),
     seed: u64,
     work: &mut KrylovWork,
 ) -> Result<(Vec<f64>, Mat<f64>), FeError> {
@@ -918,7 +921,14 @@ fn si_block_krylov(
     cap -= cap % b;
     // The big blocks come from `work` (kept across runs and slices; every column is written
     // before it is read, H is cleared).
-    let KrylovWork { q, mq, mlocked, h } = work;
+    let KrylovWork {
+        q,
+        mq,
+        mlocked,
+        h,
+        steps,
+        second_passes,
+    } = work;
     q.resize_with(n, cap, |_, _| 0.0);
     mq.resize_with(n, cap, |_, _| 0.0);
     h.resize_with(cap + b, cap, |_, _| 0.0);
@@ -969,39 +979,85 @@ fn si_block_krylov(
      -> Result<Mat<f64>, FeError> {
         use faer::linalg::matmul::matmul;
         use faer::Accum;
-        for _ in 0..2 {
-            if q.ncols() > 0 {
+        let bw = w.ncols();
+        let add_coef = |coef: &mut Option<faer::MatMut<'_, f64>>, row0: usize, c: &Mat<f64>| {
+            if let Some(cf) = coef.as_mut() {
+                for jj in 0..c.ncols() {
+                    for ii in 0..c.nrows() {
+                        cf[(row0 + ii, jj)] += c[(ii, jj)];
+                    }
+                }
+            }
+        };
+        // Local pass against the last two blocks first: in exact arithmetic Op Q_j lies in
+        // span(Q_{j−1}, Q_j, Q_{j+1}) (block three-term recurrence), so this removes the large
+        // components, and what the full pass below then sees of the older vectors and of the
+        // locked modes is at round-off level (Q is kept orthogonal to working precision).
+        let nq = q.ncols();
+        let nl = (2 * bw).min(nq);
+        if nl > 0 {
+            let c = mq.get(.., nq - nl..).transpose() * &*w;
+            matmul(
+                w.as_mut(),
+                Accum::Add,
+                q.get(.., nq - nl..),
+                c.as_ref(),
+                -1.0,
+                Par::Seq,
+            );
+            add_coef(&mut coef, nq - nl, &c);
+        }
+        // Full classical Gram–Schmidt pass against Q and the locked modes, repeated only where
+        // it took more than 1 − 1/√2 of a column's M-norm (Kahan–Parlett "twice is enough":
+        // a column that kept ≥ 1/√2 of its norm is orthogonal to working precision). By
+        // Pythagoras ‖w_before‖² = ‖w_after‖² + ‖c‖², so the test is ‖c‖² ≤ ‖w_after‖²_M,
+        // with ‖w_after‖²_M from the M W the block step needs anyway. Measured: the second
+        // pass ran in 0 of 177 block steps on the demo tangent model (block 8), and the modes
+        // agreed with those of two full passes within 5e-11 (`SliceStats::second_passes`).
+        let mut passes = 0;
+        loop {
+            let mut removed = vec![0.0f64; bw];
+            if nq > 0 {
                 let c = mq.transpose() * &*w;
                 matmul(w.as_mut(), Accum::Add, q, c.as_ref(), -1.0, Par::Seq);
-                if let Some(cf) = coef.as_mut() {
-                    for jj in 0..c.ncols() {
-                        for ii in 0..c.nrows() {
-                            cf[(ii, jj)] += c[(ii, jj)];
-                        }
-                    }
+                add_coef(&mut coef, 0, &c);
+                for jj in 0..bw {
+                    removed[jj] += c.col(jj).squared_norm_l2();
                 }
             }
             if locked.ncols() > 0 {
                 let c = mlocked.transpose() * &*w;
                 matmul(w.as_mut(), Accum::Add, locked, c.as_ref(), -1.0, Par::Seq);
+                for jj in 0..bw {
+                    removed[jj] += c.col(jj).squared_norm_l2();
+                }
+            }
+            passes += 1;
+            // M W for the whole block at once (M is read once, not once per column).
+            faer::sparse::linalg::matmul::sparse_dense_matmul(
+                mw.as_mut(),
+                Accum::Replace,
+                m.as_ref(),
+                w.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            let kept = (0..bw).all(|jj| {
+                let after: f64 = w.col(jj).transpose() * mw.col(jj);
+                removed[jj] <= after
+            });
+            if (kept && !always_twice) || passes == 2 || (nq == 0 && locked.ncols() == 0) {
+                break;
             }
         }
-        let bw = w.ncols();
+        *steps += 1;
+        *second_passes += passes - 1;
         // Within the block: Cholesky QR twice in the M inner product (one M product per
         // column; W = Q R, G = WᵀMW = LLᵀ, Q = W L⁻ᵀ), unless W is nearly rank-deficient
         // (κ(L) > 1e6), then modified Gram–Schmidt below.
         let saved = saved.get_mut(.., ..bw);
         let mut saved = saved;
         saved.copy_from(&*w);
-        // M W for the whole block at once (M is read once, not once per column).
-        faer::sparse::linalg::matmul::sparse_dense_matmul(
-            mw.as_mut(),
-            Accum::Replace,
-            m.as_ref(),
-            w.as_ref(),
-            1.0,
-            Par::Seq,
-        );
         let mut r_tot = Mat::<f64>::identity(bw, bw);
         let mut chol_ok = true;
         for _ in 0..2 {
@@ -1182,6 +1238,9 @@ struct KrylovWork {
     mq: Mat<f64>,
     mlocked: Mat<f64>,
     h: Mat<f64>,
+    /// Orthogonalised blocks, and of them those that needed the second full pass.
+    steps: usize,
+    second_passes: usize,
 }
 
 impl KrylovWork {
@@ -1191,6 +1250,8 @@ impl KrylovWork {
             mq: Mat::new(),
             mlocked: Mat::new(),
             h: Mat::new(),
+            steps: 0,
+            second_passes: 0,
         }
     }
 }
@@ -1212,6 +1273,9 @@ pub struct SliceOptions {
     /// slice, whose shift-inverted eigenvalues are nearly as large as those of the slice's
     /// lowest modes and slow their convergence, are then projected out.
     pub deflate_previous: bool,
+    /// Always run the full Gram–Schmidt pass twice (classical CGS2), not only where the first
+    /// removed more than 1 − 1/√2 of a column's norm: the reference for benchmarks and tests.
+    pub always_twice: bool,
 }
 
 impl Default for SliceOptions {
@@ -1221,8 +1285,9 @@ impl Default for SliceOptions {
             tol: 1e-10,
             max_rounds: 4,
             seed: 0x5eed,
-            block: 8,
+            block: 12,
             deflate_previous: true,
+            always_twice: false,
         }
     }
 }
@@ -1236,6 +1301,10 @@ pub struct SliceStats {
     pub slices: Vec<(f64, f64, usize)>,
     /// Lanczos runs (including deflated restarts).
     pub lanczos_runs: usize,
+    /// Block Krylov: orthogonalised blocks, and of them those whose full Gram–Schmidt pass had
+    /// to be repeated.
+    pub block_steps: usize,
+    pub second_passes: usize,
 }
 
 /// ALL modes of K φ = ω² M φ with f < `f_max_hz` (K symmetric positive semi-definite, M
@@ -1309,6 +1378,22 @@ pub fn modes_below(
         todo.push((a, na, mid, nm));
     }
     slices.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // Bisection at the midpoint of ω² splits unevenly (on the demo tangent model 617 modes came
+    // out as 119, 87, 113, 23, 28, 27, 43, 78, 99), and a small slice is expensive: one more
+    // factorisation and a Krylov run of 6× its modes instead of 2–3×. Neighbours are merged
+    // while their total stays within `max_per_slice` (the counts at the kept boundaries are
+    // exact, so the merged slices' counts are too).
+    let mut merged: Vec<(f64, f64, usize)> = Vec::with_capacity(slices.len());
+    for s in slices {
+        match merged.last_mut() {
+            Some(last) if last.2 + s.2 <= opt.max_per_slice => {
+                last.1 = s.1;
+                last.2 += s.2;
+            }
+            _ => merged.push(s),
+        }
+    }
+    let slices = merged;
     stats.slices = slices.clone();
     let mut omega2: Vec<f64> = Vec::with_capacity(n_top);
     let mut shapes = Mat::<f64>::zeros(n, n_top);
@@ -1356,7 +1441,7 @@ pub fn modes_below(
                     &f,
                     count - w2.len(),
                     locked,
-                    (opt.tol, opt.block),
+                    (opt.tol, opt.block, opt.always_twice),
                     seed,
                     &mut work,
                 )?
@@ -1390,6 +1475,8 @@ pub fn modes_below(
         omega2.extend_from_slice(&w2);
         filled += count;
     }
+    stats.block_steps = work.steps;
+    stats.second_passes = work.second_passes;
     // Sort ascending.
     let mut order: Vec<usize> = (0..omega2.len()).collect();
     order.sort_by(|&x, &y| omega2[x].total_cmp(&omega2[y]));
@@ -1896,17 +1983,34 @@ mod tests {
             );
         }
         // Single-vector Lanczos (block 1) and block Krylov (2, 3, 7 vectors per block), with
-        // and without the previous slice's modes deflated.
-        for (block, deflate_previous) in [(1, true), (2, true), (3, true), (7, true), (3, false)] {
+        // and without the previous slice's modes deflated, selective and always-twice
+        // Gram–Schmidt.
+        for (block, deflate_previous, always_twice) in [
+            (1, true, false),
+            (2, true, false),
+            (3, true, false),
+            (7, true, false),
+            (3, false, false),
+            (3, true, true),
+        ] {
             // Small slices force several shifts and deflated restarts on the repeated pairs.
             let opt = SliceOptions {
                 max_per_slice: 7,
                 block,
                 deflate_previous,
+                always_twice,
                 ..Default::default()
             };
             let (modes, stats) = modes_below(&k, &m, f_max, opt).unwrap();
             assert!(stats.slices.len() >= 3, "{stats:?}");
+            assert!(stats.slices.iter().all(|s| s.2 <= 7), "{stats:?}");
+            if block > 1 {
+                assert!(stats.block_steps > 0, "{stats:?}");
+                if always_twice {
+                    // Every block after the start block (no Q, no locked modes) gets two passes.
+                    assert!(stats.second_passes >= stats.block_steps - stats.lanczos_runs);
+                }
+            }
             assert!(n_dense >= 20, "test model too stiff: {n_dense} modes");
             assert_eq!(modes.omega2.len(), n_dense);
             for (a, b) in modes.omega2.iter().zip(&dense.omega2) {
