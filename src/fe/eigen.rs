@@ -547,6 +547,9 @@ pub struct ShiftedPencil {
     spare: std::sync::Mutex<Vec<Vec<f64>>>,
     /// The numeric factorisation's scratch, likewise kept.
     scratch: std::sync::Mutex<Option<MemBuffer>>,
+    /// The values of K − σM and the triangular solves' scratch, likewise kept.
+    shifted: std::sync::Mutex<Vec<f64>>,
+    solve_scratch: std::sync::Mutex<Option<MemBuffer>>,
 }
 
 /// A numeric LDLᵀ factorisation of K − σM with its inertia.
@@ -601,6 +604,8 @@ impl ShiftedPencil {
             symbolic,
             spare: std::sync::Mutex::new(Vec::new()),
             scratch: std::sync::Mutex::new(None),
+            shifted: std::sync::Mutex::new(Vec::new()),
+            solve_scratch: std::sync::Mutex::new(None),
         })
     }
 
@@ -615,11 +620,14 @@ impl ShiftedPencil {
     }
 
     fn shifted_values(&self, sigma: f64) -> Vec<f64> {
-        self.kv
-            .iter()
-            .zip(&self.mv)
-            .map(|(k, m)| k - sigma * m)
-            .collect()
+        let mut v = self
+            .shifted
+            .lock()
+            .map(|mut s| std::mem::take(&mut *s))
+            .unwrap_or_default();
+        v.clear();
+        v.extend(self.kv.iter().zip(&self.mv).map(|(k, m)| k - sigma * m));
+        v
     }
 
     /// LDLᵀ of K − σM (no pivoting, so σ must not sit on an eigenvalue: a zero or non-finite
@@ -656,6 +664,9 @@ impl ShiftedPencil {
             .map(|_| ());
         if let Ok(mut s) = self.scratch.lock() {
             *s = scratch;
+        }
+        if let Ok(mut s) = self.shifted.lock() {
+            *s = a_vals;
         }
         factored.map_err(|e| FeError::NoConvergence {
             place: "eigen::ShiftedPencil::ldlt",
@@ -730,13 +741,24 @@ impl ShiftedFactor<'_> {
     pub fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
         let sym = &self.pencil.symbolic;
         let req = sym.solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
-        let mut buf = MemBuffer::new(req);
+        // Kept across solves (a fresh n × columns buffer per block step is fresh pages).
+        let mut kept = self
+            .pencil
+            .solve_scratch
+            .lock()
+            .ok()
+            .and_then(|mut s| s.take())
+            .filter(|b| b.len() >= req.size_bytes());
+        let buf = kept.get_or_insert_with(|| MemBuffer::new(req));
         chol::LdltRef::new(sym, &self.values).solve_in_place_with_conj(
             Conj::No,
             rhs,
             Par::Seq,
-            MemStack::new(&mut buf),
+            MemStack::new(buf),
         );
+        if let Ok(mut s) = self.pencil.solve_scratch.lock() {
+            *s = kept;
+        }
     }
 }
 
@@ -899,13 +921,13 @@ fn si_block_krylov(
     (tol, block, always_twice): (f64, usize, bool),
     seed: u64,
     work: &mut KrylovWork,
-) -> Result<(Vec<f64>, Mat<f64>), FeError> {
+) -> Result<Vec<f64>, FeError> {
     const PLACE: &str = "eigen::si_block_krylov";
     let n = m.nrows();
     let room = n.saturating_sub(locked.ncols());
     let nev = nev.min(room);
     if nev == 0 {
-        return Ok((vec![], Mat::zeros(n, 0)));
+        return Ok(vec![]);
     }
     let b = block.clamp(1, nev);
     let max_cols = room - room % b;
@@ -915,9 +937,10 @@ fn si_block_krylov(
             why: format!("no room for a block of {b} vectors"),
         });
     }
-    // Room for about 4 basis vectors per wanted mode (3.3 measured on the section models), so
-    // the blocks rarely grow (each growth copies them into fresh memory).
-    let mut cap = (4 * nev + 2 * b).min(max_cols);
+    // Room for 3 basis vectors per wanted mode (1.7–2.7 measured on the merged slices of the
+    // section models), so the blocks rarely grow (each growth copies the used columns into
+    // fresh memory); pages of unused room are never touched ([`Columns`]).
+    let mut cap = (3 * nev + 2 * b).min(max_cols);
     cap -= cap % b;
     // The big blocks come from `work` (kept across runs and slices; every column is written
     // before it is read, H is cleared).
@@ -926,14 +949,17 @@ fn si_block_krylov(
         mq,
         mlocked,
         h,
+        ritz,
         steps,
         second_passes,
     } = work;
-    q.resize_with(n, cap, |_, _| 0.0);
-    mq.resize_with(n, cap, |_, _| 0.0);
+    cap = cap.max(q.cols(n).min(max_cols) / b * b);
+    q.reserve(n, cap, 0);
+    mq.reserve(n, cap, 0);
     h.resize_with(cap + b, cap, |_, _| 0.0);
     h.fill(0.0);
-    mlocked.resize_with(n, locked.ncols(), |_, _| 0.0);
+    mlocked.reserve(n, locked.ncols(), 0);
+    let mut mlocked = mlocked.view_mut(n, locked.ncols());
     let mut tmp = vec![0.0; n];
     // y = M x, straight into the output column when both are contiguous (columns of a Mat).
     let mut mul_m = |src: faer::ColRef<'_, f64>, dst: faer::ColMut<'_, f64>| {
@@ -951,13 +977,14 @@ fn si_block_krylov(
         }
     };
     faer::sparse::linalg::matmul::sparse_dense_matmul(
-        mlocked.as_mut(),
+        faer::reborrow::ReborrowMut::rb_mut(&mut mlocked),
         faer::Accum::Replace,
         m.as_ref(),
         locked,
         1.0,
         Par::Seq,
     );
+    let mlocked = faer::reborrow::IntoConst::into_const(mlocked);
     // M-orthonormalises the block `w` (n × b) against Q[:, ..cols] (coefficients added to
     // `coef`, (cols) × b, when given) and `locked`, then within itself (modified Gram–Schmidt,
     // twice); returns (orthonormal block, its M-image, R (b × b upper), deficient columns
@@ -1170,23 +1197,23 @@ fn si_block_krylov(
     orthonormalise(
         &mut w,
         &mut mw,
-        q.get(.., ..0),
-        mq.get(.., ..0),
+        q.view(n, 0),
+        mq.view(n, 0),
         None,
         &mut mul_m,
     )?;
-    q.get_mut(.., 0..b).copy_from(&w);
-    mq.get_mut(.., 0..b).copy_from(&mw);
+    q.view_mut(n, b).copy_from(&w);
+    mq.view_mut(n, b).copy_from(&mw);
     let mut cols = b;
     let first_check = (nev + nev / 2 + b).min(max_cols);
     loop {
         let j0 = cols - b;
         // W = Op Q_j = (K − σM)⁻¹ M Q_j.
-        w.copy_from(mq.get(.., j0..cols));
+        w.copy_from(mq.view(n, cols).get(.., j0..cols));
         f.solve_in_place(w.as_mut());
         let coef = h.get_mut(0..cols, j0..cols);
         let r = {
-            let (qv, mqv) = (q.get(.., ..cols), mq.get(.., ..cols));
+            let (qv, mqv) = (q.view(n, cols), mq.view(n, cols));
             orthonormalise(&mut w, &mut mw, qv, mqv, Some(coef), &mut mul_m)?
         };
         h.get_mut(cols..cols + b, j0..cols).copy_from(&r);
@@ -1214,30 +1241,71 @@ fn si_block_krylov(
             if converged || full {
                 let keep: Vec<usize> = want.into_iter().filter(|&i| ok(i)).collect();
                 let sm = Mat::<f64>::from_fn(cols, keep.len(), |rr, c| s[(rr, keep[c])]);
-                let shapes = q.get(.., ..cols) * &sm;
-                let omega2 = keep.iter().map(|&i| f.sigma + 1.0 / th[i]).collect();
-                return Ok((omega2, shapes));
+                ritz.reserve(n, keep.len(), 0);
+                faer::linalg::matmul::matmul(
+                    ritz.view_mut(n, keep.len()),
+                    faer::Accum::Replace,
+                    q.view(n, cols),
+                    sm.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                return Ok(keep.iter().map(|&i| f.sigma + 1.0 / th[i]).collect());
             }
         }
         if cols + b > cap {
             cap = (cap + cap / 2 + b).min(max_cols);
             cap -= cap % b;
-            q.resize_with(n, cap, |_, _| 0.0);
-            mq.resize_with(n, cap, |_, _| 0.0);
+            q.reserve(n, cap, cols);
+            mq.reserve(n, cap, cols);
             h.resize_with(cap + b, cap, |_, _| 0.0);
         }
-        q.get_mut(.., cols..cols + b).copy_from(&w);
-        mq.get_mut(.., cols..cols + b).copy_from(&mw);
+        q.view_mut(n, cols + b).get_mut(.., cols..).copy_from(&w);
+        mq.view_mut(n, cols + b).get_mut(.., cols..).copy_from(&mw);
         cols += b;
+    }
+}
+
+/// n × columns storage that grows only and whose pages are touched only where written: the
+/// buffer comes zeroed from the allocator (`vec![0.0; len]` is `calloc`, fresh pages from the
+/// kernel), not from a fill. On the demo tangent model the page faults of the basis step cost
+/// 11–19 s of system time (≈ 10 µs each on the benchmark VM) before this and the reuse
+/// of these blocks.
+#[derive(Default)]
+struct Columns {
+    data: Vec<f64>,
+}
+
+impl Columns {
+    /// Columns of n rows that fit.
+    fn cols(&self, n: usize) -> usize {
+        self.data.len().checked_div(n).unwrap_or(0)
+    }
+    /// Room for `cap` columns of n rows, the first `keep` kept (copied when the buffer grows).
+    fn reserve(&mut self, n: usize, cap: usize, keep: usize) {
+        if self.data.len() >= n * cap {
+            return;
+        }
+        let mut fresh = vec![0.0; n * cap];
+        fresh[..n * keep].copy_from_slice(&self.data[..n * keep]);
+        self.data = fresh;
+    }
+    fn view(&self, n: usize, cols: usize) -> MatRef<'_, f64> {
+        MatRef::from_column_major_slice(&self.data[..n * cols], n, cols)
+    }
+    fn view_mut(&mut self, n: usize, cols: usize) -> faer::MatMut<'_, f64> {
+        faer::MatMut::from_column_major_slice_mut(&mut self.data[..n * cols], n, cols)
     }
 }
 
 /// Work blocks of [`si_block_krylov`] kept across its runs (n × columns; growing only).
 struct KrylovWork {
-    q: Mat<f64>,
-    mq: Mat<f64>,
-    mlocked: Mat<f64>,
+    q: Columns,
+    mq: Columns,
+    mlocked: Columns,
     h: Mat<f64>,
+    /// The Ritz vectors of the last run (n × the returned count).
+    ritz: Columns,
     /// Orthogonalised blocks, and of them those that needed the second full pass.
     steps: usize,
     second_passes: usize,
@@ -1246,10 +1314,11 @@ struct KrylovWork {
 impl KrylovWork {
     fn new() -> Self {
         KrylovWork {
-            q: Mat::new(),
-            mq: Mat::new(),
-            mlocked: Mat::new(),
+            q: Columns::default(),
+            mq: Columns::default(),
+            mlocked: Columns::default(),
             h: Mat::new(),
+            ritz: Columns::default(),
             steps: 0,
             second_passes: 0,
         }
@@ -1399,7 +1468,7 @@ pub fn modes_below(
     let mut shapes = Mat::<f64>::zeros(n, n_top);
     let mut filled = 0usize;
     let mut work = KrylovWork::new();
-    let mut found = Mat::<f64>::zeros(n, 0);
+    let mut found = Columns::default();
     for (si, &(a, b, count)) in slices.iter().enumerate() {
         let f = pencil.ldlt(0.5 * (a + b))?;
         stats.factorisations += 1;
@@ -1411,10 +1480,10 @@ pub fn modes_below(
             0
         };
         // One block for every slice (columns written before they are read).
-        found.resize_with(n, prev + count, |_, _| 0.0);
+        found.reserve(n, prev + count, 0);
         if prev > 0 {
             found
-                .get_mut(.., ..prev)
+                .view_mut(n, prev)
                 .copy_from(shapes.get(.., filled - prev..filled));
         }
         let mut w2: Vec<f64> = Vec::new();
@@ -1432,11 +1501,14 @@ pub fn modes_below(
                 });
             }
             let seed = opt.seed.wrapping_add((si * 31 + rounds) as u64);
-            let locked = found.get(.., ..prev + w2.len());
+            let locked = found.view(n, prev + w2.len());
+            let lanczos_vecs;
             let (ev, vecs) = if opt.block <= 1 {
-                si_lanczos(m, &f, count - w2.len(), locked, opt.tol, seed)?
+                let (ev, v) = si_lanczos(m, &f, count - w2.len(), locked, opt.tol, seed)?;
+                lanczos_vecs = v;
+                (ev, lanczos_vecs.as_ref())
             } else {
-                si_block_krylov(
+                let ev = si_block_krylov(
                     m,
                     &f,
                     count - w2.len(),
@@ -1444,7 +1516,9 @@ pub fn modes_below(
                     (opt.tol, opt.block, opt.always_twice),
                     seed,
                     &mut work,
-                )?
+                )?;
+                let k = ev.len();
+                (ev, work.ritz.view(n, k))
             };
             stats.lanczos_runs += 1;
             rounds += 1;
@@ -1459,7 +1533,10 @@ pub fn modes_below(
                 });
             }
             for &i in &inside {
-                found.col_mut(prev + w2.len()).copy_from(vecs.col(i));
+                found
+                    .view_mut(n, prev + count)
+                    .col_mut(prev + w2.len())
+                    .copy_from(vecs.col(i));
                 w2.push(ev[i]);
             }
         }
@@ -1469,25 +1546,22 @@ pub fn modes_below(
                 why: format!("slice {si}: {} modes found, Sturm count {count}", w2.len()),
             });
         }
-        shapes
-            .get_mut(.., filled..filled + count)
-            .copy_from(found.get(.., prev..));
-        omega2.extend_from_slice(&w2);
+        // Ascending within the slice; the slices are disjoint and ascending, so the whole
+        // basis comes out ascending without a second copy of it.
+        let mut order: Vec<usize> = (0..count).collect();
+        order.sort_by(|&x, &y| w2[x].total_cmp(&w2[y]));
+        for (c, &i) in order.iter().enumerate() {
+            shapes
+                .col_mut(filled + c)
+                .copy_from(found.view(n, prev + count).col(prev + i));
+            omega2.push(w2[i]);
+        }
         filled += count;
     }
     stats.block_steps = work.steps;
     stats.second_passes = work.second_passes;
-    // Sort ascending.
-    let mut order: Vec<usize> = (0..omega2.len()).collect();
-    order.sort_by(|&x, &y| omega2[x].total_cmp(&omega2[y]));
-    let sorted = Mat::<f64>::from_fn(n, order.len(), |r, c| shapes[(r, order[c])]);
-    Ok((
-        Modes {
-            omega2: order.iter().map(|&i| omega2[i]).collect(),
-            shapes: sorted,
-        },
-        stats,
-    ))
+    debug_assert!(omega2.windows(2).all(|p| p[0] <= p[1]));
+    Ok((Modes { omega2, shapes }, stats))
 }
 
 /// faer's matrix-free Krylov–Schur (`matrix_free::eigen::partial_self_adjoint_eigen`) on the
