@@ -90,14 +90,15 @@ fn main() {
                 .fold((0.0, 0.0), |x, y| if y.0 > x.0 { y } else { x })
         });
         println!(
-            "block {b:2}, slices <= {per:3}, tol {tol:.0e}, deflate previous {deflate}, always twice {twice}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, second Gram–Schmidt pass in {} of {} blocks, max ω² deviation {dev:.1e} relative (floor (2π·1 Hz)²; at {worst_hz:.1} Hz)",
+            "block {b:2}, slices <= {per:3}, tol {tol:.0e}, deflate previous {deflate}, always twice {twice}: {:7.1} s CPU ({:.2}x the first run), {} modes, {} factorisations, {} Krylov runs, second Gram–Schmidt pass in {} of {} blocks, slices {:?}, max ω² deviation {dev:.1e} relative (floor (2π·1 Hz)²; at {worst_hz:.1} Hz)",
             dt,
             base / dt,
             modes.omega2.len(),
             stats.factorisations,
             stats.lanczos_runs,
             stats.second_passes,
-            stats.block_steps
+            stats.block_steps,
+            stats.slices.iter().map(|s| s.2).collect::<Vec<_>>()
         );
         first.get_or_insert(modes.omega2.clone());
     }

@@ -4,7 +4,7 @@
 //! large ones. Production for large models: [`modes_below`], all modes below a frequency by
 //! spectrum slicing — Sturm counts from the inertia of sparse LDLᵀ factorisations of K − σM
 //! (faer's supernodal/simplicial LDLᵀ, AMD ordering, one symbolic analysis for every shift),
-//! (neighbouring slices merged up to the slice size), then per slice shift-invert block Krylov
+//! (boundaries by regula falsi on the count, in ω), then per slice shift-invert block Krylov
 //! (block Lanczos, 12 vectors per block, full reorthogonalisation: a local pass against the
 //! last two blocks, then one classical Gram–Schmidt pass against all, repeated only when it
 //! removed more than 1 − 1/√2 of a column's norm) in the M inner product at the slice centre, restarted with deflation
@@ -1378,18 +1378,24 @@ pub struct SliceStats {
 
 /// ALL modes of K φ = ω² M φ with f < `f_max_hz` (K symmetric positive semi-definite, M
 /// positive definite, both triangles stored): the Sturm count of K − ω²_max M (LDLᵀ inertia)
-/// gives their number; the interval [−10⁻⁴ω²_max, ω²_max) is bisected (more Sturm counts)
-/// into slices of at most `max_per_slice` modes; each slice is solved by shift-invert
+/// gives their number; the interval [−10⁻⁴ω²_max, ω²_max) is cut (more Sturm counts, regula falsi)
+/// into slices of 60–100 % of `max_per_slice` modes; each slice is solved by shift-invert
 /// block Krylov (`block` > 1) or Lanczos (`block` = 1) at its centre, restarted with deflation
 /// until the slice's count is met (repeated eigenvalues of symmetric models need that).
 /// With `deflate_previous` (default) every run of a slice also deflates the previous slice's
 /// modes, which would otherwise compete with the slice's lowest modes (1.07× on the default
 /// Suzhou model, 1.16× on the coarse one, eigenvalues within 1e-12: `basis_bench -- default
-/// 8:120:1e-10:0 8:120`). Shapes are M-orthonormal, ω² ascending. Defaults: block 8 (against
-/// block 1 / slices ≤ 60 on the coarse Suzhou-like model: 19.8 s against 35.5 s CPU, 1.8×,
-/// eigenvalues within 7e-6 relative) and slices ≤ 200 modes (fewer, longer Krylov runs: on the
-/// default Suzhou model 40.5 s against 46.7 s for ≤ 120, 44.3 s for ≤ 240, eigenvalues within
-/// 1e-7 of the (2π·1 Hz)² floor: `basis_bench -- default 8:120 8:200 8:240`).
+/// 8:120:1e-10:0 8:120`). Shapes are M-orthonormal, ω² ascending. Defaults: block 12 and
+/// slices ≤ 200 modes; one run, CPU seconds, eigenvalues within 2e-7 of the (2π·1 Hz)² floor
+/// across all runs (`basis_bench -- default 12:200 8:200 12:200:1e-10:1:1 16:200 12:160`,
+/// `basis_bench -- tangent 12:200 8:200 12:200:1e-10:1:1`):
+///
+/// | model                         | 12:200 | 8:200 | 16:200 | 12:160 | 12:200 always twice |
+/// |-------------------------------|--------|-------|--------|--------|---------------------|
+/// | Suzhou default, 513 modes     | 27.5   | 29.1  | 31.0   | 30.9   | 38.0                |
+/// | demo tangent S01, 617 modes   | 37.1   | 36.5  |        |        | 49.7                |
+///
+/// (block 1 / slices ≤ 60 on the coarse Suzhou-like model: 1.8× slower than block 8.)
 pub fn modes_below(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
@@ -1429,40 +1435,50 @@ pub fn modes_below(
             ),
         });
     }
-    // Bisection into slices.
-    let mut todo = vec![(bottom, 0usize, top, n_top)];
-    let mut slices = Vec::new();
-    while let Some((a, na, b, nb)) = todo.pop() {
-        if nb == na {
+    // Slice boundaries, greedily from the bottom: the next boundary is the highest counted
+    // shift whose count adds at most `max_per_slice` modes, accepted when it adds at least 60 %
+    // of that (or reaches the top); otherwise a new shift is counted where the counts known
+    // so far, interpolated linearly in ω, predict 85 % (regula falsi on the monotone count).
+    // Plain bisection of ω² needed 8 counts between the ends for the demo tangent model's 617
+    // modes and cut them into 119, 87, 113, 23, 28, 27, 43, 78, 99 (a small slice costs one
+    // more factorisation and a Krylov run of 6× its modes instead of 2–3×); this needs 4 for
+    // 128, 191, 168, 130 (`basis_bench -- tangent`).
+    let mut known: Vec<(f64, usize)> = vec![(bottom, 0), (top, n_top)];
+    let mut slices: Vec<(f64, f64, usize)> = Vec::new();
+    let (mut xa, mut na) = (bottom, 0usize);
+    let cap = opt.max_per_slice;
+    while na < n_top {
+        // Highest known point within reach, and the first one beyond it.
+        let il = known
+            .iter()
+            .rposition(|&(_, c)| c <= na + cap)
+            .expect("the lower boundary is a known point");
+        let (xl, nl) = known[il];
+        if nl == n_top || nl - na >= cap * 6 / 10 {
+            slices.push((xa, xl, nl - na));
+            (xa, na) = (xl, nl);
             continue;
         }
-        if nb - na <= opt.max_per_slice || b - a <= 1e-9 * top {
-            slices.push((a, b, nb - na));
+        let (xr, nr) = known[il + 1];
+        if xr - xl <= 1e-9 * top {
+            // The count jumps by more than 30 % of a slice within 1e-9 of the range: a cluster
+            // (repeated modes). It closes the slice, or is one slice of its own.
+            let (xb, nb) = if nl > na { (xl, nl) } else { (xr, nr) };
+            slices.push((xa, xb, nb - na));
+            (xa, na) = (xb, nb);
             continue;
         }
-        let mid = 0.5 * (a + b);
-        let nm = pencil.count_below(mid)?;
+        let target = (na + cap * 85 / 100) as f64;
+        let t = ((target - nl as f64) / (nr - nl) as f64).clamp(0.05, 0.95);
+        // In ω, not ω²: the section models' modes crowd at low frequency (a third of them
+        // below 8 % of the band's ω²), a linear guess in ω² overshoots many times.
+        let (wl, wr) = (xl.max(0.0).sqrt(), xr.max(0.0).sqrt());
+        let x = (wl + (wr - wl) * t).powi(2).max(xl + 0.05 * (xr - xl));
+        let c = pencil.count_below(x)?;
         stats.factorisations += 1;
-        todo.push((mid, nm, b, nb));
-        todo.push((a, na, mid, nm));
+        let pos = known.partition_point(|&(kx, _)| kx < x);
+        known.insert(pos, (x, c));
     }
-    slices.sort_by(|x, y| x.0.total_cmp(&y.0));
-    // Bisection at the midpoint of ω² splits unevenly (on the demo tangent model 617 modes came
-    // out as 119, 87, 113, 23, 28, 27, 43, 78, 99), and a small slice is expensive: one more
-    // factorisation and a Krylov run of 6× its modes instead of 2–3×. Neighbours are merged
-    // while their total stays within `max_per_slice` (the counts at the kept boundaries are
-    // exact, so the merged slices' counts are too).
-    let mut merged: Vec<(f64, f64, usize)> = Vec::with_capacity(slices.len());
-    for s in slices {
-        match merged.last_mut() {
-            Some(last) if last.2 + s.2 <= opt.max_per_slice => {
-                last.1 = s.1;
-                last.2 += s.2;
-            }
-            _ => merged.push(s),
-        }
-    }
-    let slices = merged;
     stats.slices = slices.clone();
     let mut omega2: Vec<f64> = Vec::with_capacity(n_top);
     let mut shapes = Mat::<f64>::zeros(n, n_top);
