@@ -509,7 +509,7 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
         // seconds (README; measured 47–84 s per model on a 2-core machine).
         eprintln!(
             "corrmon: computing FE mode tables for {} section model(s) not in the cache \
-             (about a minute each, cached afterwards; --modes off skips them)",
+             (20–60 s each on one core, cached afterwards; --modes off skips them)",
             groups.len()
         );
     }
