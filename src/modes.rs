@@ -642,12 +642,10 @@ fn solve_group(line: &Line, members: &[usize], opts: &ModesOptions) -> Vec<Vec<S
         Err(e) => return failed(e.to_string()),
     };
     let t_build = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
     let solver = match SectionSolver::new(&model, &opts.model) {
         Ok(s) => s,
         Err(e) => return failed(e.to_string()),
     };
-    let t_basis = t1.elapsed().as_secs_f64();
     if let Some(dir) = &opts.export_dir {
         let sub = dir.join(&first.id);
         let case = section_case(first, opts.variants[0]);
@@ -666,8 +664,13 @@ fn solve_group(line: &Line, members: &[usize], opts: &ModesOptions) -> Vec<Vec<S
                     let t2 = Instant::now();
                     let modes = solver.solve_case(&case, (opts.band_hz[0], opts.band_hz[1]));
                     let mut timings = BTreeMap::new();
+                    // Wall seconds: model assembly; the symmetric basis (its LDLᵀ
+                    // factorisations listed apart as well); the projection onto it; this case
+                    // (projected matrices, dense state-matrix eigen, participations).
                     timings.insert("build".to_string(), t_build);
-                    timings.insert("basis".to_string(), t_basis);
+                    timings.insert("factorisations".to_string(), solver.factorisation_s);
+                    timings.insert("basis".to_string(), solver.basis_s);
+                    timings.insert("projection".to_string(), solver.projection_s);
                     timings.insert("case".to_string(), t2.elapsed().as_secs_f64());
                     let contacts = model
                         .summary

@@ -1374,6 +1374,8 @@ pub struct SliceStats {
     /// to be repeated.
     pub block_steps: usize,
     pub second_passes: usize,
+    /// Wall seconds in the LDLᵀ factorisations (Sturm counts and shifts).
+    pub factorisation_s: f64,
 }
 
 /// ALL modes of K φ = ω² M φ with f < `f_max_hz` (K symmetric positive semi-definite, M
@@ -1424,8 +1426,8 @@ pub fn modes_below(
     let mut stats = SliceStats::default();
     let top = (2.0 * std::f64::consts::PI * f_max_hz).powi(2);
     let bottom = -1e-4 * top;
-    let n_bottom = pencil.count_below(bottom)?;
-    let n_top = pencil.count_below(top)?;
+    let n_bottom = timed(&mut stats.factorisation_s, || pencil.count_below(bottom))?;
+    let n_top = timed(&mut stats.factorisation_s, || pencil.count_below(top))?;
     stats.factorisations += 2;
     if n_bottom != 0 {
         return Err(FeError::NoConvergence {
@@ -1474,7 +1476,7 @@ pub fn modes_below(
         // below 8 % of the band's ω²), a linear guess in ω² overshoots many times.
         let (wl, wr) = (xl.max(0.0).sqrt(), xr.max(0.0).sqrt());
         let x = (wl + (wr - wl) * t).powi(2).max(xl + 0.05 * (xr - xl));
-        let c = pencil.count_below(x)?;
+        let c = timed(&mut stats.factorisation_s, || pencil.count_below(x))?;
         stats.factorisations += 1;
         let pos = known.partition_point(|&(kx, _)| kx < x);
         known.insert(pos, (x, c));
@@ -1486,7 +1488,7 @@ pub fn modes_below(
     let mut work = KrylovWork::new();
     let mut found = Columns::default();
     for (si, &(a, b, count)) in slices.iter().enumerate() {
-        let f = pencil.ldlt(0.5 * (a + b))?;
+        let f = timed(&mut stats.factorisation_s, || pencil.ldlt(0.5 * (a + b)))?;
         stats.factorisations += 1;
         // Deflated in every run: the previous slice's modes (first `prev` columns), then this
         // slice's modes found so far (allocated once).
@@ -1578,6 +1580,14 @@ pub fn modes_below(
     stats.second_passes = work.second_passes;
     debug_assert!(omega2.windows(2).all(|p| p[0] <= p[1]));
     Ok((Modes { omega2, shapes }, stats))
+}
+
+/// Runs `f`, adding its wall time to `acc` (seconds).
+fn timed<T>(acc: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = std::time::Instant::now();
+    let r = f();
+    *acc += t.elapsed().as_secs_f64();
+    r
 }
 
 /// faer's matrix-free Krylov–Schur (`matrix_free::eigen::partial_self_adjoint_eigen`) on the

@@ -328,18 +328,26 @@ pub struct SectionSolver {
     pub basis_hz: Vec<f64>,
     contact_normals: Vec<[f64; 3]>,
     pub n_dof: usize,
+    /// Wall seconds of the construction: LDLᵀ factorisations (within the basis), the
+    /// symmetric basis (spectrum slicing, factorisations included), the projection.
+    pub factorisation_s: f64,
+    pub basis_s: f64,
+    pub projection_s: f64,
 }
 
 impl SectionSolver {
     /// Computes all undamped modes below `opts.basis_max_hz` (spectrum slicing) and projects
     /// C and the six friction matrices on them.
     pub fn new(model: &Model, opts: &ModelOptions) -> Result<Self, FeError> {
-        let (modes, _stats) = modes_below(
+        let t0 = std::time::Instant::now();
+        let (modes, stats) = modes_below(
             &model.k0,
             &model.m,
             opts.basis_max_hz,
             SliceOptions::default(),
         )?;
+        let basis_s = t0.elapsed().as_secs_f64();
+        let t1 = std::time::Instant::now();
         let names: Vec<(String, SparseColMat<usize, f64>)> = model
             .friction
             .iter()
@@ -352,6 +360,9 @@ impl SectionSolver {
             basis_hz: modes.freq_hz(),
             contact_normals: model.contacts.iter().map(|c| c.normal).collect(),
             n_dof: model.n_dof,
+            factorisation_s: stats.factorisation_s,
+            basis_s,
+            projection_s: t1.elapsed().as_secs_f64(),
         })
     }
 
