@@ -1449,6 +1449,7 @@ pub fn modes_below(
     let mut slices: Vec<(f64, f64, usize)> = Vec::new();
     let (mut xa, mut na) = (bottom, 0usize);
     let cap = opt.max_per_slice;
+    let mut tries = 0usize;
     while na < n_top {
         // Highest known point within reach, and the first one beyond it.
         let il = known
@@ -1456,9 +1457,10 @@ pub fn modes_below(
             .rposition(|&(_, c)| c <= na + cap)
             .expect("the lower boundary is a known point");
         let (xl, nl) = known[il];
-        if nl == n_top || nl - na >= cap * 6 / 10 {
+        if nl > na && (nl == n_top || nl - na >= (cap * 6 / 10).max(1)) {
             slices.push((xa, xl, nl - na));
             (xa, na) = (xl, nl);
+            tries = 0;
             continue;
         }
         let (xr, nr) = known[il + 1];
@@ -1468,10 +1470,18 @@ pub fn modes_below(
             let (xb, nb) = if nl > na { (xl, nl) } else { (xr, nr) };
             slices.push((xa, xb, nb - na));
             (xa, na) = (xb, nb);
+            tries = 0;
             continue;
         }
         let target = (na + cap * 85 / 100) as f64;
-        let t = ((target - nl as f64) / (nr - nl) as f64).clamp(0.05, 0.95);
+        // Every third refinement of a boundary bisects (in ω): regula falsi alone converges
+        // one-sidedly on a step of the count (a cluster of modes).
+        tries += 1;
+        let t = if tries % 3 == 0 {
+            0.5
+        } else {
+            ((target - nl as f64) / (nr - nl) as f64).clamp(0.05, 0.95)
+        };
         // In ω, not ω²: the section models' modes crowd at low frequency (a third of them
         // below 8 % of the band's ω²), a linear guess in ω² overshoots many times.
         let (wl, wr) = (xl.max(0.0).sqrt(), xr.max(0.0).sqrt());
@@ -2130,6 +2140,51 @@ mod tests {
                     );
                     let ke = if i == j { modes.omega2[i] } else { 0.0 };
                     assert!((h[(i, j)] - ke).abs() < 1e-7 * modes.omega2[n_dense - 1]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn slicing_with_tiny_slices_terminates_and_keeps_every_mode() {
+        // Slices of at most 1 or 2 modes: the cut search must make progress on every step and
+        // keep a pair of repeated eigenvalues (the cantilever is square: bending pairs) as one
+        // slice when it cannot be cut.
+        let (k, m) = cantilever();
+        let (kd, md) = (
+            crate::fe::assemble::to_dense(&k),
+            crate::fe::assemble::to_dense(&m),
+        );
+        let dense = dense_symmetric(kd.as_ref(), md.as_ref(), k.nrows(), -1.0).unwrap();
+        let f_max = 5_000.0;
+        let top = (2.0 * std::f64::consts::PI * f_max).powi(2);
+        let want: Vec<f64> = dense.omega2.iter().copied().filter(|&w| w < top).collect();
+        assert!(want.len() >= 6, "{} modes", want.len());
+        for cap in [1, 2] {
+            let opt = SliceOptions {
+                max_per_slice: cap,
+                block: 2,
+                ..Default::default()
+            };
+            let (modes, stats) = modes_below(&k, &m, f_max, opt).unwrap();
+            assert_eq!(modes.omega2.len(), want.len(), "cap {cap}: {stats:?}");
+            for (a, b) in modes.omega2.iter().zip(&want) {
+                assert!((a - b).abs() <= 1e-8 * b, "cap {cap}: {a} vs {b}");
+            }
+            for &(lo, hi, count) in &stats.slices {
+                assert!(count >= 1, "cap {cap}: empty slice {stats:?}");
+                // More than `cap` only for a cluster: its modes within the cut tolerance.
+                if count > cap {
+                    let inside: Vec<f64> = want
+                        .iter()
+                        .copied()
+                        .filter(|&w| w >= lo && w < hi)
+                        .collect();
+                    let spread = inside.last().unwrap() - inside.first().unwrap();
+                    assert!(
+                        spread <= 1e-8 * top,
+                        "cap {cap}: slice {lo}..{hi} of {count} modes spread {spread}"
+                    );
                 }
             }
         }
