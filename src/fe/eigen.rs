@@ -1443,8 +1443,8 @@ pub fn modes_below(
     // so far, interpolated linearly in ω, predict 85 % (regula falsi on the monotone count).
     // Plain bisection of ω² needed 8 counts between the ends for the demo tangent model's 617
     // modes and cut them into 119, 87, 113, 23, 28, 27, 43, 78, 99 (a small slice costs one
-    // more factorisation and a Krylov run of 6× its modes instead of 2–3×); this needs 4 for
-    // 128, 191, 168, 130 (`basis_bench -- tangent`).
+    // more factorisation and a Krylov run of 6× its modes instead of 2–3×); this needs 5 for
+    // 144, 175, 168, 130 (`basis_bench -- tangent`; 36.8 s CPU for the basis).
     let mut known: Vec<(f64, usize)> = vec![(bottom, 0), (top, n_top)];
     let mut slices: Vec<(f64, f64, usize)> = Vec::new();
     let (mut xa, mut na) = (bottom, 0usize);
