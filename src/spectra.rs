@@ -628,12 +628,6 @@ pub fn smear_hump(
         .then(|| level <= expected * 10f64.powf(SMEAR_HUMP_MARGIN_DB / 10.0))
 }
 
-/// Merges the two domains' peaks into classified dominant peaks, strongest first.
-///
-/// A time-domain maximum that a stronger distance-domain component n explains as its speed
-/// smear (see [`SpeedProfile::explains`]: at the smear's edges or a dwell speed), or that lies
-/// anywhere on the smear at the smear's own level ([`smear_hump`]), is that component, not a
-/// frequency-fixed vibration: dropped.
 /// A wayside passage (distance segments capped at the wheelbase, so coarser there than the
 /// time domain's bins) cannot be classified by comparing the two domains' prominences, and at
 /// a nearly constant speed (spread below `same_peak_tolerance` of the mean) the two
@@ -671,6 +665,12 @@ pub fn rail_segment_cap_m(vehicle: &crate::config::Vehicle) -> Option<f64> {
     vehicle.min_wheelset_spacing_m()
 }
 
+/// Merges the two domains' peaks into classified dominant peaks, strongest first.
+///
+/// A time-domain maximum that a stronger distance-domain component n explains as its speed
+/// smear (see [`SpeedProfile::explains`]: at the smear's edges or a dwell speed), or that lies
+/// anywhere on the smear at the smear's own level ([`smear_hump`]), is that component, not a
+/// frequency-fixed vibration: dropped.
 pub fn merge_peaks(
     time: Option<&Psd>,
     dist: Option<&Psd>,

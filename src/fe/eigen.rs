@@ -7,8 +7,8 @@
 //! (boundaries by regula falsi on the count, in ω), then per slice shift-invert block Krylov
 //! (block Lanczos, 12 vectors per block, full reorthogonalisation: a local pass against the
 //! last two blocks, then one classical Gram–Schmidt pass against all, repeated only when it
-//! removed more than 1 − 1/√2 of a column's norm) in the M inner product at the slice centre, restarted with deflation
-//! until the slice's Sturm count is met (finds repeated eigenvalues of symmetric models); a missing mode is a `NoConvergence` error naming the slice. faer's matrix-free
+//! removed more than 1 − 1/√2 of a column's norm) in the M inner product at the slice centre,
+//! restarted with deflation until the slice's Sturm count is met (finds repeated eigenvalues of symmetric models); a missing mode is a `NoConvergence` error naming the slice. faer's matrix-free
 //! Krylov–Schur (`matrix_free::eigen::partial_self_adjoint_eigen`) is wrapped in
 //! [`krylov_schur_lowest`] (symmetric operator L⁻¹PMPᵀL⁻ᵀ, single shift below the spectrum)
 //! for comparison: it agrees to 1e-11 but needs a Krylov space of 2× the wanted modes and has
@@ -937,8 +937,8 @@ fn si_block_krylov(
             why: format!("no room for a block of {b} vectors"),
         });
     }
-    // Room for 3 basis vectors per wanted mode (1.7–2.7 measured on the merged slices of the
-    // section models), so the blocks rarely grow (each growth copies the used columns into
+    // Room for 3 basis vectors per wanted mode (1.7–2.7 measured on the slices of the section
+    // models), so the blocks rarely grow (each growth copies the used columns into
     // fresh memory); pages of unused room are never touched ([`Columns`]).
     let mut cap = (3 * nev + 2 * b).min(max_cols);
     cap -= cap % b;
@@ -986,9 +986,9 @@ fn si_block_krylov(
     );
     let mlocked = faer::reborrow::IntoConst::into_const(mlocked);
     // M-orthonormalises the block `w` (n × b) against Q[:, ..cols] (coefficients added to
-    // `coef`, (cols) × b, when given) and `locked`, then within itself (modified Gram–Schmidt,
-    // twice); returns (orthonormal block, its M-image, R (b × b upper), deficient columns
-    // replaced by fresh random directions with a zero R column).
+    // `coef`, (cols) × b, when given) and `locked`, then within itself (Cholesky QR twice,
+    // modified Gram–Schmidt where that fails); returns (orthonormal block, its M-image, R (b × b
+    // upper), deficient columns replaced by fresh random directions with a zero R column).
     let mut fresh = 0u64;
     // n × b work blocks, allocated once per run: fresh multi-megabyte matrices per block step
     // cost page faults and page clearing comparable to the products themselves.
@@ -1023,15 +1023,7 @@ fn si_block_krylov(
         let nq = q.ncols();
         let nl = (2 * bw).min(nq);
         if nl > 0 {
-            let c = mq.get(.., nq - nl..).transpose() * &*w;
-            matmul(
-                w.as_mut(),
-                Accum::Add,
-                q.get(.., nq - nl..),
-                c.as_ref(),
-                -1.0,
-                Par::Seq,
-            );
+            let c = project_out(w.as_mut(), q.get(.., nq - nl..), mq.get(.., nq - nl..));
             add_coef(&mut coef, nq - nl, &c);
         }
         // Full classical Gram–Schmidt pass against Q and the locked modes, repeated only where
@@ -1044,17 +1036,15 @@ fn si_block_krylov(
         let mut passes = 0;
         loop {
             let mut removed = vec![0.0f64; bw];
-            if nq > 0 {
-                let c = mq.transpose() * &*w;
-                matmul(w.as_mut(), Accum::Add, q, c.as_ref(), -1.0, Par::Seq);
-                add_coef(&mut coef, 0, &c);
-                for jj in 0..bw {
-                    removed[jj] += c.col(jj).squared_norm_l2();
+            // Only Q's coefficients enter H (the locked modes are outside the Krylov space).
+            for (basis, image, into_h) in [(q, mq, true), (locked, mlocked, false)] {
+                if basis.ncols() == 0 {
+                    continue;
                 }
-            }
-            if locked.ncols() > 0 {
-                let c = mlocked.transpose() * &*w;
-                matmul(w.as_mut(), Accum::Add, locked, c.as_ref(), -1.0, Par::Seq);
+                let c = project_out(w.as_mut(), basis, image);
+                if into_h {
+                    add_coef(&mut coef, 0, &c);
+                }
                 for jj in 0..bw {
                     removed[jj] += c.col(jj).squared_norm_l2();
                 }
@@ -1170,13 +1160,10 @@ fn si_block_krylov(
                 let v = start_vector(n, seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(fresh)));
                 let mut nv = Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
                 for _ in 0..2 {
-                    if q.ncols() > 0 {
-                        let cc = mq.transpose() * &nv;
-                        nv -= q * &cc;
-                    }
-                    if locked.ncols() > 0 {
-                        let cc = mlocked.transpose() * &nv;
-                        nv -= locked * &cc;
+                    for (basis, image) in [(q, mq), (locked, mlocked)] {
+                        if basis.ncols() > 0 {
+                            project_out(nv.as_mut(), basis, image);
+                        }
                     }
                 }
                 w.col_mut(c).copy_from(nv.col(0));
@@ -1264,6 +1251,26 @@ fn si_block_krylov(
         mq.view_mut(n, cols + b).get_mut(.., cols..).copy_from(&mw);
         cols += b;
     }
+}
+
+/// w ← w − B (Bₘᵀ w) for a basis B with M-image Bₘ (one classical Gram–Schmidt pass in the M
+/// inner product); returns the coefficients Bₘᵀ w.
+fn project_out(
+    mut w: faer::MatMut<'_, f64>,
+    basis: MatRef<'_, f64>,
+    image: MatRef<'_, f64>,
+) -> Mat<f64> {
+    use faer::reborrow::{Reborrow, ReborrowMut};
+    let c: Mat<f64> = image.transpose() * w.rb();
+    faer::linalg::matmul::matmul(
+        w.rb_mut(),
+        faer::Accum::Add,
+        basis,
+        c.as_ref(),
+        -1.0,
+        Par::Seq,
+    );
+    c
 }
 
 /// n × columns storage that grows only and whose pages are touched only where written: the
