@@ -7,6 +7,9 @@ use corrmon::pipeline::{self, ReplayOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(name = "corrmon", version, about = "On-track rail corrugation monitor")]
 struct Cli {

@@ -481,8 +481,9 @@ pub fn wheel_comb_contrast(dist: &Psd, c_nominal: f64, band: (f64, f64)) -> Opti
             }
         })
         .collect();
-    let level = |x: f64| -> Option<f64> {
-        let v = *max3_db.get((x / bw).round() as usize)?;
+    // Level at the bin nearest to `pos` bins (pos ≥ 0).
+    let level = |pos: f64| -> Option<f64> {
+        let v = *max3_db.get((pos + 0.5) as usize)?;
         v.is_finite().then_some(v)
     };
     let hi = band.1.min((n - 2) as f64 * bw);
@@ -495,8 +496,11 @@ pub fn wheel_comb_contrast(dist: &Psd, c_nominal: f64, band: (f64, f64)) -> Opti
         }
         let (mut sum, mut count) = (0.0, 0usize);
         let mut k = (band.0 * c).ceil().max(1.0);
+        let bins_per_order = 1.0 / (c * bw);
         while k / c <= hi {
-            if let (Some(on), Some(off)) = (level(k / c), level((k + 0.5) / c)) {
+            let on = level(k * bins_per_order);
+            let off = level((k + 0.5) * bins_per_order);
+            if let (Some(on), Some(off)) = (on, off) {
                 sum += on - off;
                 count += 1;
             }

@@ -202,12 +202,7 @@ pub fn resample_to_distance<T: Sample>(
         decimated,
     } = &mut scratch;
     times.clear();
-    let mut seg = 0;
-    for i in 0..n_out {
-        let x = ((k_first + i as f64) * dx).clamp(x_lo, x_hi);
-        let t = curve.invert(x, &mut seg);
-        times.push(t.clamp(t_lo, t_hi));
-    }
+    curve.invert_grid(k_first, dx, n_out, (x_lo, x_hi), (t_lo, t_hi), times);
 
     // Relative bandwidth of the kernel at every grid point (local output rate / input rate).
     ratios.clear();
@@ -316,6 +311,14 @@ fn validate(t0_s: f64, sample_rate_hz: f64, opts: &ResampleOptions) -> Result<()
     Ok(())
 }
 
+/// Grid points k_first + k steps of `dx`, clamped to [x_lo, x_hi], k = 0, 1, …
+struct Run {
+    k_first: f64,
+    dx: f64,
+    x_lo: f64,
+    x_hi: f64,
+}
+
 /// The interpolated position track c(t), with its inverse.
 struct TrackCurve {
     t: Vec<f64>,
@@ -393,6 +396,121 @@ impl TrackCurve {
                     + (s3 - s2) * h * d[j + 1]
             }
         }
+    }
+
+    /// Times of the grid points x_i = k_first + i grid steps (clamped to `x_range`),
+    /// i = 0 … n_out − 1, appended to `times` clamped to `t_range`: the same values as
+    /// [`invert`](Self::invert) point by point. Per track interval, the fast path of `invert`
+    /// (inverse-Hermite guess, one Newton step) runs over all the interval's grid points with
+    /// the interval's constants hoisted and no early exit, so the loop vectorises; only if a
+    /// point misses the tolerance is the interval redone point by point.
+    fn invert_grid(
+        &self,
+        k_first: f64,
+        dx: f64,
+        n_out: usize,
+        (x_lo, x_hi): (f64, f64),
+        (t_lo, t_hi): (f64, f64),
+        times: &mut Vec<f64>,
+    ) {
+        let grid_x = |i: usize| ((k_first + i as f64) * dx).clamp(x_lo, x_hi);
+        let last = self.t.len() - 2;
+        let mut seg = 0;
+        let mut i = 0;
+        while i < n_out {
+            let x = grid_x(i);
+            while seg < last && self.c[seg + 1] <= x {
+                seg += 1;
+            }
+            let j = seg;
+            let c1 = self.c[j + 1];
+            // The grid points of this interval: i .. end, those with x < c1 (all on the last).
+            let end = if j == last {
+                n_out
+            } else {
+                let mut e = ((c1 / dx - k_first).ceil().max(i as f64 + 1.0) as usize).min(n_out);
+                while e > i + 1 && grid_x(e - 1) >= c1 {
+                    e -= 1;
+                }
+                while e < n_out && grid_x(e) < c1 {
+                    e += 1;
+                }
+                e
+            };
+            let start = times.len();
+            times.resize(start + (end - i), 0.0);
+            let run = Run {
+                k_first: k_first + i as f64,
+                dx,
+                x_lo,
+                x_hi,
+            };
+            if !self.invert_run(j, &run, &mut times[start..]) {
+                for (k, t) in (i..end).zip(&mut times[start..]) {
+                    *t = self.invert(grid_x(k), &mut seg);
+                }
+            }
+            for t in &mut times[start..] {
+                *t = t.clamp(t_lo, t_hi);
+            }
+            i = end;
+        }
+    }
+
+    /// The fast path of [`invert`](Self::invert) for the grid points of `run`, all in
+    /// interval `j`, into `out` (one per point); false if it does not apply or a point misses
+    /// the tolerance (then `out` holds garbage). Compiled for AVX2 and FMA where the processor
+    /// has them (4 points per instruction).
+    fn invert_run(&self, j: usize, run: &Run, out: &mut [f64]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor supports the features the function is compiled for
+            // (checked just above).
+            return unsafe { self.invert_run_avx2(j, run, out) };
+        }
+        self.invert_run_portable(j, run, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn invert_run_avx2(&self, j: usize, run: &Run, out: &mut [f64]) -> bool {
+        self.invert_run_portable(j, run, out)
+    }
+
+    #[inline(always)]
+    fn invert_run_portable(&self, j: usize, run: &Run, out: &mut [f64]) -> bool {
+        let Some(d) = &self.d else { return false };
+        let (c0, c1) = (self.c[j], self.c[j + 1]);
+        let (t0, t1) = (self.t[j], self.t[j + 1]);
+        let (m0, m1) = ((t1 - t0) * d[j], (t1 - t0) * d[j + 1]);
+        if !(c1 > c0 && m0 > 0.0 && m1 > 0.0) {
+            return false;
+        }
+        let dc = c1 - c0;
+        let (p1, p2, p3) = (m0, 3.0 * dc - 2.0 * m0 - m1, m0 + m1 - 2.0 * dc);
+        let tol = 1e-13 * dc.max(c0.abs());
+        let (g0, g1) = (dc / m0, dc / m1);
+        let (b1, b2, b3) = (g0, 3.0 - 2.0 * g0 - g1, g0 + g1 - 2.0);
+        let h = t1 - t0;
+        let mut bad = 0u32;
+        for (k, t) in out.iter_mut().enumerate() {
+            let x = ((run.k_first + k as f64) * run.dx)
+                .max(run.x_lo)
+                .min(run.x_hi);
+            let rel = x.max(c0).min(c1) - c0;
+            let r = rel / dc;
+            let guess = ((b3 * r + b2) * r + b1) * r;
+            let f = ((p3 * guess + p2) * guess + p1) * guess - rel;
+            let df = (3.0 * p3 * guess + 2.0 * p2) * guess + p1;
+            let fast = guess - f / df;
+            let res = ((p3 * fast + p2) * fast + p1) * fast - rel;
+            // Written so that NaN counts as a miss.
+            let hit = fast >= 0.0 && fast <= 1.0 && res.abs() <= tol;
+            bad += u32::from(!hit);
+            *t = t0 + fast * h;
+        }
+        bad == 0
     }
 
     /// Time at which the chainage reaches `x`; `seg` is the interval to start searching from
@@ -803,6 +921,8 @@ struct Decimator {
     /// Symmetric taps, odd length, centred on the output sample (single precision, see
     /// [`dot`]).
     taps: Vec<f32>,
+    /// `taps` followed by zeros up to a multiple of 8.
+    padded: Vec<f32>,
 }
 
 impl Decimator {
@@ -844,27 +964,59 @@ impl Decimator {
             .collect();
         let sum: f64 = taps.iter().sum();
         taps.iter_mut().for_each(|t| *t /= sum);
-        let taps = taps.into_iter().map(|t| t as f32).collect();
-        Some(Decimator { factor, taps })
+        let taps: Vec<f32> = taps.into_iter().map(|t| t as f32).collect();
+        let mut padded = taps.clone();
+        padded.resize(taps.len().next_multiple_of(8), 0.0);
+        Some(Decimator {
+            factor,
+            taps,
+            padded,
+        })
     }
 
     /// y[m] = Σ_k taps[k]·x[m·factor + k − half], m = 0 … ⌊(len − 1)/factor⌋, into `y`
     /// (cleared first); where the taps overhang an end of `x` they are truncated and
     /// renormalised to unit sum.
+    ///
+    /// On x86-64 processors with AVX2 and FMA (detected at run time) the loop is compiled for
+    /// them, as [`interpolate`] is.
     fn apply(&self, x: &[f32], y: &mut Vec<f32>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor supports the features the function is compiled for
+            // (checked just above).
+            unsafe { self.apply_avx2(x, y) };
+            return;
+        }
+        self.apply_portable(x, y);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn apply_avx2(&self, x: &[f32], y: &mut Vec<f32>) {
+        self.apply_portable(x, y);
+    }
+
+    #[inline(always)]
+    fn apply_portable(&self, x: &[f32], y: &mut Vec<f32>) {
         let n = x.len();
-        let half = self.taps.len() / 2;
+        let taps = &self.taps[..];
+        let half = taps.len() / 2;
+        // The taps zero-padded to a multiple of 8, so the interior dot products have no scalar
+        // tail; an interior output reads `padded.len()` samples from c − half.
+        let padded = &self.padded[..];
         let n_dec = (n - 1) / self.factor + 1;
         y.clear();
         y.reserve(n_dec);
         for m in 0..n_dec {
             let c = m * self.factor;
-            if c >= half && c + half < n {
-                y.push(dot(&self.taps, &x[c - half..=c + half]));
+            if c >= half && c - half + padded.len() <= n {
+                y.push(dot(padded, &x[c - half..c - half + padded.len()]));
             } else {
                 let lo = c.saturating_sub(half);
                 let hi = (c + half).min(n - 1);
-                let taps = &self.taps[lo + half - c..=hi + half - c];
+                let taps = &taps[lo + half - c..=hi + half - c];
                 let w: f32 = taps.iter().sum();
                 y.push(dot(taps, &x[lo..=hi]) / w);
             }
@@ -996,6 +1148,50 @@ mod tests {
             let x = i as f64 * 0.05;
             let t = curve.invert(x, &mut seg);
             assert!((curve.eval(t) - x).abs() < 1e-9, "x {x} t {t}");
+        }
+    }
+
+    /// The batched grid inversion gives the point-by-point inverse, on a track that brakes
+    /// (speed varying within intervals), stands still for three fixes and sets off again,
+    /// cubic and linear, with grid points exactly on track points and the grid clamped at
+    /// both ends.
+    #[test]
+    fn grid_inversion_matches_point_by_point() {
+        let mut track = Vec::new();
+        for i in 0..40 {
+            let t = i as f64 * 0.1;
+            let x = if t < 2.0 {
+                10.0 * t - 2.0 * t * t
+            } else if t < 2.3 {
+                12.0
+            } else {
+                12.0 + 3.0 * (t - 2.3) * (t - 2.3) + 0.5 * (t - 2.3)
+            };
+            track.push(TrackPoint {
+                time_s: t,
+                chainage_m: x,
+            });
+        }
+        for interp in [TrackInterp::MonotoneCubic, TrackInterp::Linear] {
+            let curve = TrackCurve::new(&track, interp).unwrap();
+            let (t_lo, t_hi) = (0.05, 3.85);
+            let (x_lo, x_hi) = (curve.eval(t_lo), curve.eval(t_hi));
+            for dx in [0.001, 0.1] {
+                let k_first = (x_lo / dx - 1e-9).ceil() - 2.0; // two points clamped to x_lo
+                let n_out = ((x_hi / dx).floor() - k_first) as usize + 3; // two past x_hi
+                let mut batch = Vec::new();
+                curve.invert_grid(k_first, dx, n_out, (x_lo, x_hi), (t_lo, t_hi), &mut batch);
+                assert_eq!(batch.len(), n_out);
+                let mut seg = 0;
+                for (i, &tb) in batch.iter().enumerate() {
+                    let x = ((k_first + i as f64) * dx).clamp(x_lo, x_hi);
+                    let tp = curve.invert(x, &mut seg).clamp(t_lo, t_hi);
+                    assert!(
+                        (tb - tp).abs() <= 1e-12,
+                        "{interp:?} dx {dx} i {i} x {x}: batch {tb} point {tp}"
+                    );
+                }
+            }
         }
     }
 

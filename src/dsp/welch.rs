@@ -187,7 +187,40 @@ impl WelchPlanner {
 
     /// As [`psd`](Self::psd), writing into `out` (its buffer is reused: no allocation once
     /// `out` has held a spectrum of this length).
+    ///
+    /// On x86-64 processors with AVX2 (detected at run time) the windowing and accumulation
+    /// loops are compiled for it (the FFT picks its own instructions); the arithmetic is the
+    /// same, so are the results.
     pub fn psd_into<T: Copy + Into<f64>>(
+        &mut self,
+        x: &[T],
+        sample_rate: f64,
+        opts: &WelchOptions,
+        out: &mut Psd,
+    ) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports the feature the function is compiled for
+            // (checked just above).
+            return unsafe { self.psd_into_avx2(x, sample_rate, opts, out) };
+        }
+        self.psd_into_portable(x, sample_rate, opts, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn psd_into_avx2<T: Copy + Into<f64>>(
+        &mut self,
+        x: &[T],
+        sample_rate: f64,
+        opts: &WelchOptions,
+        out: &mut Psd,
+    ) -> Result<()> {
+        self.psd_into_portable(x, sample_rate, opts, out)
+    }
+
+    #[inline(always)]
+    fn psd_into_portable<T: Copy + Into<f64>>(
         &mut self,
         x: &[T],
         sample_rate: f64,
@@ -271,8 +304,20 @@ impl WelchPlanner {
     }
 }
 
+/// Mean with eight independent partial sums (vectorisable; a single running sum is one long
+/// chain of dependent additions). The rounding differs from a sequential sum by a few units
+/// in the last place.
+#[inline(always)]
 fn mean<T: Copy + Into<f64>>(x: &[T]) -> f64 {
-    x.iter().map(|&v| v.into()).sum::<f64>() / x.len() as f64
+    let mut s = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let tail: f64 = chunks.remainder().iter().map(|&v| v.into()).sum();
+    for c in chunks {
+        for j in 0..8 {
+            s[j] += c[j].into();
+        }
+    }
+    (s.iter().sum::<f64>() + tail) / x.len() as f64
 }
 
 #[cfg(test)]
