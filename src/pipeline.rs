@@ -179,7 +179,10 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         .unwrap_or_else(|| vec![None; line.sections.len()]);
     let mcap_path = opts.out.join("run.mcap");
     let mut recorder = if opts.record {
-        Some(Recorder::create(&mcap_path).map_err(|e| out_err(&mcap_path, e))?)
+        Some(
+            Recorder::create(&mcap_path, crate::record::RUN_COMPRESSION)
+                .map_err(|e| out_err(&mcap_path, e))?,
+        )
     } else {
         None
     };
@@ -887,7 +890,8 @@ pub fn simulate_to_bag(
             )
         })?;
     }
-    let mut rec = Recorder::create(out).map_err(|e| (2, format!("{}: {e}", out.display())))?;
+    let mut rec = Recorder::create(out, crate::record::SIM_COMPRESSION)
+        .map_err(|e| (2, format!("{}: {e}", out.display())))?;
     let topics = Topics::default();
     let mut n = 0u64;
     let truth = sim::simulate(&line, &scenario, &mut |t| {

@@ -6,7 +6,8 @@
 //! encoding `ros2msg`, data = the full definition with its dependencies); one Channel per topic
 //! (message encoding `cdr`, metadata `offered_qos_profiles` as the YAML text rosbag2 writes);
 //! messages with log time = receive time and publish time = header stamp, both in ns since the
-//! epoch; zstd-compressed chunks with CRCs; and, at [`Recorder::finish`], rosbag2's `rosbag2`
+//! epoch; chunks with CRCs, uncompressed in a replay's run.mcap and zstd in simulated bags
+//! ([`RUN_COMPRESSION`], [`SIM_COMPRESSION`]); and, at [`Recorder::finish`], rosbag2's `rosbag2`
 //! Metadata record whose `serialized_metadata` is the bag's `metadata.yaml` content (version 9).
 
 use std::collections::{BTreeMap, HashMap};
@@ -130,9 +131,19 @@ impl QosProfile {
 /// rosbag2's default MCAP chunk size (`mcap::McapWriterOptions::chunkSize`, 768 KiB).
 const CHUNK_SIZE: u64 = 768 * 1024;
 
-/// zstd level of the chunks: 1 (zstd's fastest standard level) instead of the default 3. The
-/// payload is mostly noisy float samples, which compress about equally at both levels, and
-/// level 3 cost about a sixth of the replay's CPU time (benches/replay_bench.sh).
+/// Chunk compression of `corrmon replay`'s run.mcap: none. The payload is mostly accelerometer
+/// samples, noise-like floats: on the 3-minute benchmark bag zstd level 1 saved 9 % of the file
+/// size (28.2 vs 31.0 MB) and lz4 2 %, for 7–12 % of the replay's wall time on two cores
+/// (benches/replay_bench.sh); on a train the CPU is worth more than the disk. Chunks still
+/// carry CRCs.
+pub const RUN_COMPRESSION: Option<mcap::Compression> = None;
+
+/// Chunk compression of simulated bags: zstd, as rosbag2's MCAP storage plugin records by
+/// default, so that a simulated bag is read as a recorded one is.
+pub const SIM_COMPRESSION: Option<mcap::Compression> = Some(mcap::Compression::Zstd);
+
+/// zstd level where zstd is used: 1 (zstd's fastest standard level), not the default 3; the
+/// noisy samples compress about equally at both.
 const ZSTD_LEVEL: u32 = 1;
 
 struct ChannelInfo {
@@ -157,8 +168,9 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// Creates (truncates) `path` and writes the MCAP header.
-    pub fn create(path: &Path) -> Result<Recorder> {
+    /// Creates (truncates) `path` and writes the MCAP header; chunks compressed with
+    /// `compression` ([`RUN_COMPRESSION`], [`SIM_COMPRESSION`]).
+    pub fn create(path: &Path, compression: Option<mcap::Compression>) -> Result<Recorder> {
         let file = File::create(path).map_err(|source| RecordError::Create {
             path: path.to_path_buf(),
             source,
@@ -170,10 +182,9 @@ impl Recorder {
                 env!("CARGO_PKG_VERSION"),
                 mcap::LIBRARY_IDENTIFIER
             ))
-            .compression(Some(mcap::Compression::Zstd))
+            .compression(compression)
             .compression_level(ZSTD_LEVEL)
-            // Compress on the recorder's own thread: zstd's worker pool only added buffer
-            // copies (the replay already runs recording beside reading and analysis).
+            // Compress on the writer's own thread: zstd's worker pool only added buffer copies.
             .compression_threads(0)
             .chunk_size(Some(CHUNK_SIZE));
         let writer = options

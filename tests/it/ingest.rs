@@ -105,7 +105,7 @@ fn sorted(mut w: Written) -> Written {
 /// Writes `n` accel messages (plus a position every 4th) in log-time order with the recorder.
 fn record_in_order(path: &Path, n: usize, samples: usize, seed: u64) -> Written {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut rec = Recorder::create(path).unwrap();
+    let mut rec = Recorder::create(path, corrmon::record::SIM_COMPRESSION).unwrap();
     let mut written = Vec::new();
     for i in 0..n as u64 {
         let t = T0 + i * 1_000_000;
@@ -165,7 +165,7 @@ fn round_trip_in_log_time_order_when_written_out_of_order_across_chunks() {
         let j = rng.gen_range(0..=i);
         times.swap(i, j);
     }
-    let mut rec = Recorder::create(&path).unwrap();
+    let mut rec = Recorder::create(&path, corrmon::record::SIM_COMPRESSION).unwrap();
     let mut written = Vec::new();
     for (k, &t) in times.iter().enumerate() {
         if k % 5 == 0 {
@@ -543,7 +543,7 @@ fn undecodable_cdr_in_one_message_is_reported_and_the_rest_delivered() {
     let bad_time = all[20].0;
     assert_eq!(all[20].1, ACCEL);
     all[20].2.truncate(30);
-    let mut rec = Recorder::create(&path).unwrap();
+    let mut rec = Recorder::create(&path, corrmon::record::SIM_COMPRESSION).unwrap();
     for (t, topic, data) in &all {
         let (ty, schema) = if topic == ACCEL {
             (AccelChunk::TYPE_NAME, AccelChunk::schema_text())

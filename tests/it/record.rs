@@ -53,11 +53,17 @@ fn all_records(bytes: &[u8], emit_chunks: bool) -> Vec<Record<'static>> {
     out
 }
 
+/// A run.mcap (uncompressed chunks) and a simulated bag (zstd) have rosbag2's layout.
 #[test]
 fn recording_has_the_rosbag2_layout() {
+    check_rosbag2_layout(corrmon::record::RUN_COMPRESSION, "");
+    check_rosbag2_layout(corrmon::record::SIM_COMPRESSION, "zstd");
+}
+
+fn check_rosbag2_layout(compression: Option<mcap::Compression>, compression_name: &str) {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
-    let mut rec = Recorder::create(&path).unwrap();
+    let mut rec = Recorder::create(&path, compression).unwrap();
     let qos = QosProfile {
         depth: 5,
         ..QosProfile::default()
@@ -144,13 +150,13 @@ fn recording_has_the_rosbag2_layout() {
         assert_eq!(back.samples, accel(i as u32).samples);
     }
 
-    // Chunks are zstd with a CRC; the summary indexes them.
+    // Chunks are compressed as asked, with a CRC; the summary indexes them.
     let summary = mcap::read::Summary::read(&bytes).unwrap().expect("summary");
     assert!(!summary.chunk_indexes.is_empty());
     assert!(summary
         .chunk_indexes
         .iter()
-        .all(|c| c.compression == "zstd"));
+        .all(|c| c.compression == compression_name));
     let chunks: Vec<_> = all_records(&bytes, true)
         .into_iter()
         .filter_map(|r| match r {
@@ -162,7 +168,7 @@ fn recording_has_the_rosbag2_layout() {
         !chunks.is_empty()
             && chunks
                 .iter()
-                .all(|h| h.uncompressed_crc != 0 && h.compression == "zstd")
+                .all(|h| h.uncompressed_crc != 0 && h.compression == compression_name)
     );
 
     // rosbag2's metadata record, parsable as a metadata.yaml body.
@@ -211,7 +217,7 @@ fn recording_has_the_rosbag2_layout() {
 fn write_raw_copies_bytes_and_types_are_enforced() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("raw.mcap");
-    let mut rec = Recorder::create(&path).unwrap();
+    let mut rec = Recorder::create(&path, corrmon::record::SIM_COMPRESSION).unwrap();
     // Arbitrary bytes: write_raw must neither decode nor re-encode them.
     let mut raw = vec![0x00, 0x00, 0x00, 0x00];
     raw.extend_from_slice(&[0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 1, 0, 0, 0, 0]);

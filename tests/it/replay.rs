@@ -18,7 +18,7 @@ fn simulate(line: &Path, scenario: &Path, dir: &Path) -> (PathBuf, Truth) {
     let line = Line::load(line, &libs).unwrap();
     let scn = sim::Scenario::load(scenario).unwrap();
     let bag = dir.join("input.mcap");
-    let mut rec = Recorder::create(&bag).unwrap();
+    let mut rec = Recorder::create(&bag, corrmon::record::SIM_COMPRESSION).unwrap();
     let truth = sim::simulate(&line, &scn, &mut |t| {
         let r = match &t.msg {
             SimMessage::Accel(c) => rec.write(
