@@ -1,16 +1,21 @@
 //! Resampling throughput (development benchmark): 60 s of 20.48 kHz noise at a given speed onto
 //! the replay's 1 mm grid with the replay's kernel (half_width 6), ns per output sample.
-//! Usage: cargo run --release --example resample_bench [speed_kmh ...]
+//! Usage: cargo run --release --example resample_bench [speed_kmh[c] ...] — a trailing `c` runs
+//! at constant speed (as the replay benchmark's bag; the signal is then decimated first).
 use corrmon::dsp::{resample_to_distance, ResampleOptions, TrackPoint};
 use rand::{Rng, SeedableRng};
 
 fn main() {
-    let speeds: Vec<f64> = std::env::args()
+    let speeds: Vec<(f64, bool)> = std::env::args()
         .skip(1)
-        .map(|a| a.parse().expect("speed in km/h"))
+        .map(|a| {
+            let constant = a.ends_with('c');
+            let v = a.trim_end_matches('c').parse().expect("speed in km/h");
+            (v, constant)
+        })
         .collect();
     let speeds = if speeds.is_empty() {
-        vec![25.0, 68.0, 120.0]
+        vec![(25.0, true), (25.0, false), (68.0, false), (120.0, false)]
     } else {
         speeds
     };
@@ -22,23 +27,24 @@ fn main() {
         half_width: 6,
         ..Default::default()
     };
-    for v_kmh in speeds {
+    for (v_kmh, constant) in speeds {
+        let wave = if constant { 0.0 } else { 0.05 };
         let v = v_kmh / 3.6;
         let track: Vec<TrackPoint> = (0..=600)
             .map(|i| {
                 let t = i as f64 * 0.1;
-                // A gentle 5 % speed wave so the bandwidth ratio varies as on a real run.
+                // A gentle 5 % speed wave (unless constant) so the bandwidth ratio varies as on a real run.
                 TrackPoint {
                     time_s: t,
                     chainage_m: v * t
-                        + 0.05 * v * 10.0 / std::f64::consts::TAU
+                        + wave * v * 10.0 / std::f64::consts::TAU
                             * (std::f64::consts::TAU * t / 10.0).sin(),
                 }
             })
             .collect();
         let mut best = f64::INFINITY;
         let mut len = 0;
-        for _ in 0..5 {
+        for _ in 0..15 {
             let t0 = std::time::Instant::now();
             let out = resample_to_distance(&x, 0.0, fs, &track, &opts).unwrap();
             best = best.min(t0.elapsed().as_secs_f64());
@@ -46,7 +52,8 @@ fn main() {
         }
 
         println!(
-            "{v_kmh:6.1} km/h: {len} outputs, {:.1} ns/output, {:.1} ns/input",
+            "{v_kmh:6.1} km/h{}: {len} outputs, {:.1} ns/output, {:.1} ns/input",
+            if constant { " constant" } else { "" },
             best / len as f64 * 1e9,
             best / n as f64 * 1e9
         );

@@ -22,8 +22,8 @@
 //!    a grid of 256 per octave (the pass band narrows by at most 0.27 %), a polyphase bank is
 //!    built: 1025 rows of single-precision weights, one per phase, each normalised to unit
 //!    sum. An interior output is then the interpolation between two rows' dot products with
-//!    the same contiguous samples ([`Bank`]; compiled for AVX2 and FMA where the processor has
-//!    them), agreeing with the direct kernel within 2e-6 of the rms (unit test
+//!    the same contiguous samples, interpolated lane by lane before one horizontal sum
+//!    ([`Bank`]; AVX2/FMA intrinsics where the processor has them), agreeing with the direct kernel within 2e-6 of the rms (unit test
 //!    `bank_matches_exact_kernel`, measured ≤ 1.0e-6). Outputs within a row of either end, and
 //!    kernels wider than 64 taps (a train nearly at a standstill), use the table per tap.
 //!    The sums run in single precision (the bags' samples are f32; other inputs are converted
@@ -31,13 +31,15 @@
 //!
 //!    The grid times come from a guess by the inverse Hermite cubic of the track interval and
 //!    one Newton step, checked against the tolerance (1e-13 of the chainage) and otherwise
-//!    refined by a bracketed Newton iteration.
+//!    refined by a bracketed Newton iteration; all grid points of a track interval at once
+//!    (vectorised), the interval redone point by point if any misses the tolerance.
 //!
 //! 3. Decimation first (anti-alias stage for slow trains). When every grid point is slower than
 //!    half the input rate (ρ_max = max 1/(fs·Δt_k) ≤ ½), the signal is first low-passed and
 //!    decimated by the largest integer factor M with M·ρ_max ≤ 1 that leaves the FIR a
 //!    transition band of at least 0.4 of the decimated Nyquist frequency ([`Decimator`]:
-//!    Kaiser-windowed sinc, β = 8, evaluated at every M-th sample only), and the kernel of step 2
+//!    Kaiser-windowed sinc, β = 8, evaluated at every M-th sample only, 32 outputs at a time
+//!    from the signal's M polyphase components), and the kernel of step 2
 //!    then runs on the decimated signal at M times the bandwidth ratio, so its support shrinks
 //!    M-fold (at 25 km/h, 1 mm steps and 20.48 kHz: M = 2, 45 FIR taps per decimated sample,
 //!    half the kernel taps). The FIR sums in single precision (the bags' samples are f32;
@@ -200,6 +202,7 @@ pub fn resample_to_distance<T: Sample>(
         times,
         ratios,
         decimated,
+        phases,
     } = &mut scratch;
     times.clear();
     curve.invert_grid(k_first, dx, n_out, (x_lo, x_hi), (t_lo, t_hi), times);
@@ -225,7 +228,7 @@ pub fn resample_to_distance<T: Sample>(
     let mut values = Vec::with_capacity(n_out);
     match Decimator::plan(ratio_max, opts.half_width, opts.cutoff) {
         Some(dec) => {
-            dec.apply(samples, decimated);
+            dec.apply(samples, decimated, phases);
             let m = dec.factor as f64;
             let rate = sample_rate_hz / m;
             let scaled = times
@@ -279,6 +282,8 @@ struct Scratch {
     ratios: Vec<f64>,
     /// The decimated signal, when the signal is decimated first.
     decimated: Vec<f32>,
+    /// The input split into its `factor` polyphase components, for the decimator.
+    phases: Vec<f32>,
 }
 
 thread_local! {
@@ -505,8 +510,8 @@ impl TrackCurve {
             let df = (3.0 * p3 * guess + 2.0 * p2) * guess + p1;
             let fast = guess - f / df;
             let res = ((p3 * fast + p2) * fast + p1) * fast - rel;
-            // Written so that NaN counts as a miss.
-            let hit = fast >= 0.0 && fast <= 1.0 && res.abs() <= tol;
+            // NaN counts as a miss.
+            let hit = (0.0..=1.0).contains(&fast) && res.abs() <= tol;
             bad += u32::from(!hit);
             *t = t0 + fast * h;
         }
@@ -817,8 +822,11 @@ impl Bank {
 
     /// The output at fractional sample index `u` ≥ 0, or `None` where the row would overhang
     /// an end of `x` (the caller then uses the truncated, renormalised kernel).
+    ///
+    /// # Safety
+    /// As [`LerpDot::lerp_dot`] for `D`.
     #[inline(always)]
-    fn eval(&self, x: &[f32], u: f64) -> Option<f64> {
+    unsafe fn eval<D: LerpDot>(&self, x: &[f32], u: f64) -> Option<f64> {
         let j0 = floor_pos(u);
         let start = j0.checked_sub(self.left)?;
         let taps = x.get(start..start + self.len)?;
@@ -827,16 +835,81 @@ impl Bank {
         let f = (phase - p as f64) as f32;
         let r0 = &self.rows[p * self.len..(p + 1) * self.len];
         let r1 = &self.rows[(p + 1) * self.len..(p + 2) * self.len];
-        let (a, b) = dot2(r0, r1, taps);
-        Some((a + f * (b - a)) as f64)
+        // SAFETY: the caller's guarantee is the one `lerp_dot` needs.
+        Some(unsafe { D::lerp_dot(r0, r1, taps, f) } as f64)
     }
 }
 
-/// (Σ a[i]·x[i], Σ b[i]·x[i]) in single precision over slices whose length is a multiple of 8,
-/// eight independent partial sums each (vectorisable).
+/// The bank's inner product (see [`lerp_dot`]), portable or with AVX2/FMA intrinsics.
+trait LerpDot {
+    /// # Safety
+    /// The processor has the features the implementation needs ([`Avx2Dot`]: AVX2 and FMA).
+    unsafe fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32;
+}
+
+struct PortableDot;
+
+impl LerpDot for PortableDot {
+    #[inline(always)]
+    unsafe fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32 {
+        lerp_dot(a, b, x, f)
+    }
+}
+
+/// Needs AVX2 and FMA; inlined into [`interpolate_avx2`] (compiled for them).
+#[cfg(target_arch = "x86_64")]
+struct Avx2Dot;
+
+#[cfg(target_arch = "x86_64")]
+impl LerpDot for Avx2Dot {
+    #[inline(always)]
+    unsafe fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32 {
+        use std::arch::x86_64::*;
+        let n = a.len();
+        assert!(n % 8 == 0 && b.len() == n && x.len() == n);
+        // SAFETY: the caller guarantees AVX2 and FMA (the trait's contract); every load reads
+        // 8 floats at i < n with n a multiple of 8 and all three slices of length n (asserted
+        // above).
+        unsafe {
+            let (mut sa, mut sb) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+            let mut i = 0;
+            while i < n {
+                let xv = _mm256_loadu_ps(x.as_ptr().add(i));
+                sa = _mm256_fmadd_ps(_mm256_loadu_ps(a.as_ptr().add(i)), xv, sa);
+                sb = _mm256_fmadd_ps(_mm256_loadu_ps(b.as_ptr().add(i)), xv, sb);
+                i += 8;
+            }
+            let v = _mm256_fmadd_ps(_mm256_set1_ps(f), _mm256_sub_ps(sb, sa), sa);
+            let q = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+            let d = _mm_add_ps(q, _mm_movehl_ps(q, q));
+            _mm_cvtss_f32(_mm_add_ss(d, _mm_shuffle_ps::<1>(d, d)))
+        }
+    }
+}
+
+/// Σ a[i]·x[i] + f·(Σ b[i]·x[i] − Σ a[i]·x[i]) in single precision over slices whose length
+/// is a multiple of 8: eight partial sums of each product, interpolated lane by lane before
+/// the one horizontal sum (vectorisable; the same value up to rounding).
 #[inline(always)]
-fn dot2(a: &[f32], b: &[f32], x: &[f32]) -> (f32, f32) {
-    (dot(a, x), dot(b, x))
+fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32 {
+    let (mut sa, mut sb) = ([0.0f32; 8], [0.0f32; 8]);
+    for ((ca, cb), cx) in a
+        .chunks_exact(8)
+        .zip(b.chunks_exact(8))
+        .zip(x.chunks_exact(8))
+    {
+        for j in 0..8 {
+            sa[j] += ca[j] * cx[j];
+            sb[j] += cb[j] * cx[j];
+        }
+    }
+    let mut lane = [0.0f32; 8];
+    for j in 0..8 {
+        lane[j] = sa[j] + f * (sb[j] - sa[j]);
+    }
+    let (lo, hi) = lane.split_at(4);
+    let quad = [lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2], lo[3] + hi[3]];
+    (quad[0] + quad[2]) + (quad[1] + quad[3])
 }
 
 /// Evaluates the kernel at every (fractional sample index, bandwidth ratio) of `points` into
@@ -869,11 +942,25 @@ fn interpolate_avx2(
     points: impl Iterator<Item = (f64, f64)>,
     out: &mut Vec<f64>,
 ) {
-    interpolate_portable(kernel, x, points, out);
+    // SAFETY: this function runs only where the processor has AVX2 and FMA (it is compiled
+    // for them and called after the check in `interpolate`).
+    unsafe { interpolate_with::<Avx2Dot>(kernel, x, points, out) };
 }
 
-#[inline(always)]
 fn interpolate_portable(
+    kernel: &Kernel,
+    x: &[f32],
+    points: impl Iterator<Item = (f64, f64)>,
+    out: &mut Vec<f64>,
+) {
+    // SAFETY: `PortableDot` needs no processor feature.
+    unsafe { interpolate_with::<PortableDot>(kernel, x, points, out) };
+}
+
+/// # Safety
+/// As [`LerpDot::lerp_dot`] for `D`.
+#[inline(always)]
+unsafe fn interpolate_with<D: LerpDot>(
     kernel: &Kernel,
     x: &[f32],
     points: impl Iterator<Item = (f64, f64)>,
@@ -889,7 +976,8 @@ fn interpolate_portable(
             hi = ((q + 1) as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
             bank = Bank::cached(kernel, q);
         }
-        let v = bank.as_ref().and_then(|b| b.eval(x, u));
+        // SAFETY: the caller's guarantee is the one `eval` needs.
+        let v = bank.as_ref().and_then(|b| unsafe { b.eval::<D>(x, u) });
         out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio)));
     }
 }
@@ -921,8 +1009,6 @@ struct Decimator {
     /// Symmetric taps, odd length, centred on the output sample (single precision, see
     /// [`dot`]).
     taps: Vec<f32>,
-    /// `taps` followed by zeros up to a multiple of 8.
-    padded: Vec<f32>,
 }
 
 impl Decimator {
@@ -965,64 +1051,111 @@ impl Decimator {
         let sum: f64 = taps.iter().sum();
         taps.iter_mut().for_each(|t| *t /= sum);
         let taps: Vec<f32> = taps.into_iter().map(|t| t as f32).collect();
-        let mut padded = taps.clone();
-        padded.resize(taps.len().next_multiple_of(8), 0.0);
-        Some(Decimator {
-            factor,
-            taps,
-            padded,
-        })
+        Some(Decimator { factor, taps })
     }
 
     /// y[m] = Σ_k taps[k]·x[m·factor + k − half], m = 0 … ⌊(len − 1)/factor⌋, into `y`
     /// (cleared first); where the taps overhang an end of `x` they are truncated and
-    /// renormalised to unit sum.
+    /// renormalised to unit sum. `phases` is scratch space.
     ///
-    /// On x86-64 processors with AVX2 and FMA (detected at run time) the loop is compiled for
-    /// them, as [`interpolate`] is.
-    fn apply(&self, x: &[f32], y: &mut Vec<f32>) {
+    /// Interior outputs are computed [`DECIMATION_BLOCK`] at a time from the polyphase
+    /// components of `x` (x[i·factor + p] for each p, contiguous): tap by tap, the block's
+    /// outputs take the tap times a contiguous run of one component, so the sums run across
+    /// outputs in vector registers (no horizontal sums, no strided loads). On x86-64
+    /// processors with AVX2 and FMA (detected at run time) the loop is compiled for them, as
+    /// [`interpolate`] is.
+    fn apply(&self, x: &[f32], y: &mut Vec<f32>, phases: &mut Vec<f32>) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the processor supports the features the function is compiled for
             // (checked just above).
-            unsafe { self.apply_avx2(x, y) };
+            unsafe { self.apply_avx2(x, y, phases) };
             return;
         }
-        self.apply_portable(x, y);
+        self.apply_portable(x, y, phases);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn apply_avx2(&self, x: &[f32], y: &mut Vec<f32>) {
-        self.apply_portable(x, y);
+    fn apply_avx2(&self, x: &[f32], y: &mut Vec<f32>, phases: &mut Vec<f32>) {
+        self.apply_portable(x, y, phases);
     }
 
     #[inline(always)]
-    fn apply_portable(&self, x: &[f32], y: &mut Vec<f32>) {
+    fn apply_portable(&self, x: &[f32], y: &mut Vec<f32>, phases: &mut Vec<f32>) {
         let n = x.len();
+        let f = self.factor;
         let taps = &self.taps[..];
         let half = taps.len() / 2;
-        // The taps zero-padded to a multiple of 8, so the interior dot products have no scalar
-        // tail; an interior output reads `padded.len()` samples from c − half.
-        let padded = &self.padded[..];
-        let n_dec = (n - 1) / self.factor + 1;
+        let n_dec = (n - 1) / f + 1;
         y.clear();
-        y.reserve(n_dec);
-        for m in 0..n_dec {
-            let c = m * self.factor;
-            if c >= half && c - half + padded.len() <= n {
-                y.push(dot(padded, &x[c - half..c - half + padded.len()]));
+        y.resize(n_dec, 0.0);
+        // Component p holds x[i·f + p], i < len_p; stored one after the other, each padded to
+        // n_dec so that component p starts at p·n_dec.
+        phases.clear();
+        phases.resize(f * n_dec, 0.0);
+        if f == 2 {
+            // The usual factor: one pass over sample pairs.
+            let (even, odd) = phases.split_at_mut(n_dec);
+            for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(x.chunks_exact(2)) {
+                *e = pair[0];
+                *o = pair[1];
+            }
+            if n % 2 == 1 {
+                even[n_dec - 1] = x[n - 1];
+            }
+        } else {
+            for (p, component) in phases.chunks_exact_mut(n_dec).enumerate() {
+                for (c, &v) in component.iter_mut().zip(x[p..].iter().step_by(f)) {
+                    *c = v;
+                }
+            }
+        }
+        // Tap k reads x[m·f + k − half] = component p at index m + q, with k − half = q·f + p.
+        let offsets: Vec<(usize, isize)> = (0..taps.len())
+            .map(|k| {
+                let d = k as isize - half as isize;
+                let (q, p) = (d.div_euclid(f as isize), d.rem_euclid(f as isize) as usize);
+                (p * n_dec, q)
+            })
+            .collect();
+        // Interior: every tap inside x, i.e. m·f ≥ half and m·f + half ≤ n − 1.
+        let m_lo = half.div_ceil(f);
+        let m_end = if n > half { (n - 1 - half) / f + 1 } else { 0 };
+        let mut m = m_lo;
+        while m + DECIMATION_BLOCK <= m_end {
+            let mut acc = [0.0f32; DECIMATION_BLOCK];
+            for (&t, &(base, q)) in taps.iter().zip(&offsets) {
+                let start = (base as isize + m as isize + q) as usize;
+                let xs = &phases[start..start + DECIMATION_BLOCK];
+                for (a, &v) in acc.iter_mut().zip(xs) {
+                    *a += t * v;
+                }
+            }
+            y[m..m + DECIMATION_BLOCK].copy_from_slice(&acc);
+            m += DECIMATION_BLOCK;
+        }
+        // The rest one by one: the interior tail directly, the ends truncated.
+        let (head, tail) = (0..m_lo.min(m), m.max(m_lo)..n_dec);
+        for mm in head.chain(tail) {
+            let out = &mut y[mm];
+            let c = mm * f;
+            let lo = c.saturating_sub(half);
+            let hi = (c + half).min(n - 1);
+            let tw = &taps[lo + half - c..=hi + half - c];
+            if tw.len() == taps.len() {
+                *out = dot(tw, &x[lo..=hi]);
             } else {
-                let lo = c.saturating_sub(half);
-                let hi = (c + half).min(n - 1);
-                let taps = &taps[lo + half - c..=hi + half - c];
-                let w: f32 = taps.iter().sum();
-                y.push(dot(taps, &x[lo..=hi]) / w);
+                let w: f32 = tw.iter().sum();
+                *out = dot(tw, &x[lo..=hi]) / w;
             }
         }
     }
 }
+
+/// Decimated outputs computed together (four AVX registers of eight).
+const DECIMATION_BLOCK: usize = 32;
 
 /// Σ a[i]·b[i] over equal-length slices in single precision, with eight independent partial
 /// sums (vectorisable: eight lanes per instruction inside [`interpolate`] where it is
@@ -1384,9 +1517,18 @@ mod tests {
                 };
                 for _ in 0..200 {
                     let u = rng.gen_range(100.0..3900.0);
-                    let fast = bank.eval(&x32, u).expect("interior");
+                    // SAFETY: PortableDot needs no processor feature.
+                    let fast = unsafe { bank.eval::<PortableDot>(&x32, u) }.expect("interior");
                     let exact = exact_eval(&x, u, ratio, half_width, 0.9);
                     worst = worst.max((fast - exact).abs());
+                    #[cfg(target_arch = "x86_64")]
+                    if std::arch::is_x86_feature_detected!("avx2")
+                        && std::arch::is_x86_feature_detected!("fma")
+                    {
+                        // SAFETY: the processor has AVX2 and FMA (checked just above).
+                        let avx = unsafe { bank.eval::<Avx2Dot>(&x32, u) }.expect("interior");
+                        worst = worst.max((avx - exact).abs());
+                    }
                     evaluated += 1;
                 }
             }
