@@ -76,7 +76,26 @@ fn ordered(lo: f64, hi: f64) -> bool {
 }
 
 /// The index of the first non-finite value, as a [`DspError::NonFinite`] naming `what`.
+#[inline(always)]
 fn check_finite<T: Copy + Into<f64>>(what: &'static str, x: &[T]) -> Result<()> {
+    // v·0 is 0 for a finite v and NaN for ±∞ and NaN; eight running sums of it stay finite
+    // exactly when every sample is (vectorisable, no early exit); the position is looked for
+    // only then.
+    let mut acc = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let tail = chunks
+        .remainder()
+        .iter()
+        .map(|&v| v.into() * 0.0)
+        .sum::<f64>();
+    for c in chunks {
+        for j in 0..8 {
+            acc[j] += c[j].into() * 0.0;
+        }
+    }
+    if (acc.iter().sum::<f64>() + tail).is_finite() {
+        return Ok(());
+    }
     match x.iter().position(|&v| !v.into().is_finite()) {
         Some(index) => Err(DspError::NonFinite { what, index }),
         None => Ok(()),

@@ -270,8 +270,11 @@ impl WelchPlanner {
                 .process_with_scratch(&mut plan.buf, &mut plan.scratch);
             let z = &plan.buf;
             acc[0] += z[0].norm_sqr();
-            for (k, p) in acc.iter_mut().enumerate().skip(1) {
-                *p += 0.5 * (z[k].norm_sqr() + z[n - k].norm_sqr());
+            // Bin k pairs z[k] with z[n − k], k = 1 … n_bins − 1 (written with a reversed
+            // iterator so that the loop vectorises).
+            let mirrored = z[n + 1 - n_bins..].iter().rev();
+            for ((p, zk), zm) in acc[1..].iter_mut().zip(&z[1..n_bins]).zip(mirrored) {
+                *p += 0.5 * (zk.norm_sqr() + zm.norm_sqr());
             }
             seg += 2;
         }
