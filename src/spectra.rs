@@ -216,7 +216,7 @@ impl Analyser {
         segment_cap_m: Option<f64>,
     ) -> Result<(Option<Psd>, Option<Psd>), AnalysisError> {
         let dx = s.distance_step_m;
-        let mut resampled: Vec<Vec<f64>> = Vec::new();
+        let mut resampled: Vec<Vec<f32>> = Vec::new();
         for g in &p.segments {
             let track = track_over(&p.track, g.t0, g.t_end());
             if track.len() < 2 {
@@ -275,7 +275,7 @@ impl Analyser {
 
     fn welch_avg(
         &mut self,
-        signals: &[Vec<f64>],
+        signals: &[Vec<f32>],
         dx: f64,
         opts: &WelchOptions,
     ) -> Result<Option<Psd>, AnalysisError> {

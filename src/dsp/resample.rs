@@ -112,8 +112,9 @@ pub struct DistanceSignal {
     pub x0_m: f64,
     /// Grid step (m).
     pub dx_m: f64,
-    /// Samples, in the unit of the input signal.
-    pub values: Vec<f64>,
+    /// Samples, in the unit of the input signal; single precision, as the interpolation sums
+    /// (see [`Sample`]).
+    pub values: Vec<f32>,
 }
 
 impl DistanceSignal {
@@ -200,48 +201,53 @@ pub fn resample_to_distance<T: Sample>(
     let mut scratch = SCRATCH.with(|c| std::mem::take(&mut *c.borrow_mut()));
     let Scratch {
         times,
-        ratios,
         decimated,
         phases,
     } = &mut scratch;
     times.clear();
     curve.invert_grid(k_first, dx, n_out, (x_lo, x_hi), (t_lo, t_hi), times);
 
-    // Relative bandwidth of the kernel at every grid point (local output rate / input rate).
-    ratios.clear();
-    ratios.extend((0..n_out).map(|i| {
-        let dt_local = if i == 0 {
+    // Relative bandwidth of the kernel at every grid point (local output rate / input rate),
+    // computed where it is used (a buffer of it cost as much as computing it twice).
+    let times = &times[..];
+    let dt_local = |i: usize| {
+        if i == 0 {
             times[1] - times[0]
         } else if i + 1 == n_out {
             times[i] - times[i - 1]
         } else {
             0.5 * (times[i + 1] - times[i - 1])
-        };
-        if dt_local > 0.0 {
-            (1.0 / (sample_rate_hz * dt_local)).clamp(MIN_BANDWIDTH_RATIO, 1.0)
+        }
+    };
+    let ratio_of = |dt: f64| {
+        if dt > 0.0 {
+            (1.0 / (sample_rate_hz * dt)).clamp(MIN_BANDWIDTH_RATIO, 1.0)
         } else {
             1.0
         }
-    }));
+    };
+    // The largest ratio is that of the shortest step (the ratio falls with the step; a step
+    // ≤ 0 has ratio 1, the largest possible).
+    let dt_min = (0..n_out).map(dt_local).fold(f64::INFINITY, f64::min);
+    let ratio_max = ratio_of(dt_min);
     let kernel = Kernel::cached(opts.half_width, opts.cutoff);
-    let ratio_max = ratios.iter().fold(0.0f64, |a, &r| a.max(r));
     let mut values = Vec::with_capacity(n_out);
     match Decimator::plan(ratio_max, opts.half_width, opts.cutoff) {
         Some(dec) => {
             dec.apply(samples, decimated, phases);
             let m = dec.factor as f64;
             let rate = sample_rate_hz / m;
-            let scaled = times
-                .iter()
-                .zip(ratios.iter())
-                .map(|(&t, &ratio)| ((t - t0_s) * rate, (ratio * m).min(1.0)));
+            let scaled = (0..n_out).map(|i| {
+                (
+                    (times[i] - t0_s) * rate,
+                    (ratio_of(dt_local(i)) * m).min(1.0),
+                )
+            });
             interpolate(&kernel, decimated, scaled, &mut values);
         }
         None => {
-            let scaled = times
-                .iter()
-                .zip(ratios.iter())
-                .map(|(&t, &ratio)| ((t - t0_s) * sample_rate_hz, ratio));
+            let scaled =
+                (0..n_out).map(|i| ((times[i] - t0_s) * sample_rate_hz, ratio_of(dt_local(i))));
             interpolate(&kernel, samples, scaled, &mut values);
         }
     }
@@ -278,8 +284,6 @@ impl Sample for f64 {
 struct Scratch {
     /// Time of every grid point (s).
     times: Vec<f64>,
-    /// Kernel bandwidth ratio at every grid point.
-    ratios: Vec<f64>,
     /// The decimated signal, when the signal is decimated first.
     decimated: Vec<f32>,
     /// The input split into its `factor` polyphase components, for the decimator.
@@ -826,7 +830,7 @@ impl Bank {
     /// # Safety
     /// As [`LerpDot::lerp_dot`] for `D`.
     #[inline(always)]
-    unsafe fn eval<D: LerpDot>(&self, x: &[f32], u: f64) -> Option<f64> {
+    unsafe fn eval<D: LerpDot>(&self, x: &[f32], u: f64) -> Option<f32> {
         let j0 = floor_pos(u);
         let start = j0.checked_sub(self.left)?;
         let taps = x.get(start..start + self.len)?;
@@ -836,7 +840,7 @@ impl Bank {
         let r0 = &self.rows[p * self.len..(p + 1) * self.len];
         let r1 = &self.rows[(p + 1) * self.len..(p + 2) * self.len];
         // SAFETY: the caller's guarantee is the one `lerp_dot` needs.
-        Some(unsafe { D::lerp_dot(r0, r1, taps, f) } as f64)
+        Some(unsafe { D::lerp_dot(r0, r1, taps, f) })
     }
 }
 
@@ -922,7 +926,7 @@ fn interpolate(
     kernel: &Kernel,
     x: &[f32],
     points: impl Iterator<Item = (f64, f64)>,
-    out: &mut Vec<f64>,
+    out: &mut Vec<f32>,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
@@ -940,7 +944,7 @@ fn interpolate_avx2(
     kernel: &Kernel,
     x: &[f32],
     points: impl Iterator<Item = (f64, f64)>,
-    out: &mut Vec<f64>,
+    out: &mut Vec<f32>,
 ) {
     // SAFETY: this function runs only where the processor has AVX2 and FMA (it is compiled
     // for them and called after the check in `interpolate`).
@@ -951,7 +955,7 @@ fn interpolate_portable(
     kernel: &Kernel,
     x: &[f32],
     points: impl Iterator<Item = (f64, f64)>,
-    out: &mut Vec<f64>,
+    out: &mut Vec<f32>,
 ) {
     // SAFETY: `PortableDot` needs no processor feature.
     unsafe { interpolate_with::<PortableDot>(kernel, x, points, out) };
@@ -964,7 +968,7 @@ unsafe fn interpolate_with<D: LerpDot>(
     kernel: &Kernel,
     x: &[f32],
     points: impl Iterator<Item = (f64, f64)>,
-    out: &mut Vec<f64>,
+    out: &mut Vec<f32>,
 ) {
     // The grid cell [lo, hi) of the current bank, so the logarithm is taken only on a change.
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -978,7 +982,7 @@ unsafe fn interpolate_with<D: LerpDot>(
         }
         // SAFETY: the caller's guarantee is the one `eval` needs.
         let v = bank.as_ref().and_then(|b| unsafe { b.eval::<D>(x, u) });
-        out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio)));
+        out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio) as f32));
     }
 }
 
@@ -1347,7 +1351,7 @@ mod tests {
             for k in 200..out.values.len() - 200 {
                 let t = (out.x(k) - 100.0) / v;
                 let want = (std::f64::consts::TAU * f * t).sin();
-                worst = worst.max((out.values[k] - want).abs());
+                worst = worst.max((out.values[k] as f64 - want).abs());
             }
             assert!(worst < 2e-4, "f {f}: max error {worst}");
             eprintln!("passband f {f} Hz: max abs error {worst:.2e} (amplitude 1)");
@@ -1368,7 +1372,9 @@ mod tests {
             .collect();
         let out = resample_to_distance(&x, 0.0, fs, &track, &ResampleOptions::default()).unwrap();
         let inner = &out.values[100..out.values.len() - 100];
-        let rms = (inner.iter().map(|v| v * v).sum::<f64>() / inner.len() as f64).sqrt();
+        let rms = (inner.iter().map(|&v| (v as f64) * (v as f64)).sum::<f64>()
+            / inner.len() as f64)
+            .sqrt();
         assert!(
             rms < 1e-3 * std::f64::consts::FRAC_1_SQRT_2,
             "alias rms {rms}"
@@ -1383,7 +1389,8 @@ mod tests {
         let mut worst: f64 = 0.0;
         for k in 200..out.values.len() - 200 {
             let t = (out.x(k) - 100.0) / v;
-            worst = worst.max((out.values[k] - (std::f64::consts::TAU * f_pass * t).sin()).abs());
+            worst = worst
+                .max((out.values[k] as f64 - (std::f64::consts::TAU * f_pass * t).sin()).abs());
         }
         assert!(worst < 2e-4, "decimating passband error {worst}");
         eprintln!("decimating passband f {f_pass} Hz: max abs error {worst:.2e}");
@@ -1425,10 +1432,10 @@ mod tests {
                 let t = (out.x(k) - 100.0) / v;
                 let direct = kernel.eval(&x, t * fs, ratio);
                 let exact = (std::f64::consts::TAU * f * t).sin();
-                worst_direct = worst_direct.max((out.values[k] - direct).abs());
-                worst_exact = worst_exact.max((out.values[k] - exact).abs());
+                worst_direct = worst_direct.max((out.values[k] as f64 - direct).abs());
+                worst_exact = worst_exact.max((out.values[k] as f64 - exact).abs());
                 sq_direct += direct * direct;
-                sq += out.values[k] * out.values[k];
+                sq += (out.values[k] as f64).powi(2);
             }
             let len = inner.len() as f64;
             let (rms_direct, rms) = ((sq_direct / len).sqrt(), (sq / len).sqrt());
@@ -1480,14 +1487,14 @@ mod tests {
                 };
                 let fast = kernel.eval(&x, u, ratio);
                 let exact = exact_eval(&x, u, ratio, half_width, cutoff);
-                worst = worst.max((fast - exact).abs());
+                worst = worst.max((fast as f64 - exact).abs());
             }
             // Integer positions and the very ends.
             for u in [0.0, 0.25, 1.0, 3999.0, 3998.5, 2000.0] {
                 for ratio in [1.0, 0.3] {
                     let fast = kernel.eval(&x, u, ratio);
                     let exact = exact_eval(&x, u, ratio, half_width, cutoff);
-                    worst = worst.max((fast - exact).abs());
+                    worst = worst.max((fast as f64 - exact).abs());
                 }
             }
             eprintln!("half_width {half_width} cutoff {cutoff}: max |table − exact| {worst:.2e} (rms {rms:.3})");
@@ -1520,14 +1527,14 @@ mod tests {
                     // SAFETY: PortableDot needs no processor feature.
                     let fast = unsafe { bank.eval::<PortableDot>(&x32, u) }.expect("interior");
                     let exact = exact_eval(&x, u, ratio, half_width, 0.9);
-                    worst = worst.max((fast - exact).abs());
+                    worst = worst.max((fast as f64 - exact).abs());
                     #[cfg(target_arch = "x86_64")]
                     if std::arch::is_x86_feature_detected!("avx2")
                         && std::arch::is_x86_feature_detected!("fma")
                     {
                         // SAFETY: the processor has AVX2 and FMA (checked just above).
                         let avx = unsafe { bank.eval::<Avx2Dot>(&x32, u) }.expect("interior");
-                        worst = worst.max((avx - exact).abs());
+                        worst = worst.max((avx as f64 - exact).abs());
                     }
                     evaluated += 1;
                 }

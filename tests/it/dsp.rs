@@ -31,7 +31,7 @@ fn add(a: &[f64], b: &[f64]) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x + y).collect()
 }
 
-fn welch(x: &[f64], fs: f64, segment_len: usize) -> Psd {
+fn welch<T: Copy + Into<f64>>(x: &[T], fs: f64, segment_len: usize) -> Psd {
     WelchPlanner::new()
         .psd(
             x,
