@@ -1487,14 +1487,14 @@ mod tests {
                 };
                 let fast = kernel.eval(&x, u, ratio);
                 let exact = exact_eval(&x, u, ratio, half_width, cutoff);
-                worst = worst.max((fast as f64 - exact).abs());
+                worst = worst.max((fast - exact).abs());
             }
             // Integer positions and the very ends.
             for u in [0.0, 0.25, 1.0, 3999.0, 3998.5, 2000.0] {
                 for ratio in [1.0, 0.3] {
                     let fast = kernel.eval(&x, u, ratio);
                     let exact = exact_eval(&x, u, ratio, half_width, cutoff);
-                    worst = worst.max((fast as f64 - exact).abs());
+                    worst = worst.max((fast - exact).abs());
                 }
             }
             eprintln!("half_width {half_width} cutoff {cutoff}: max |table − exact| {worst:.2e} (rms {rms:.3})");
