@@ -1451,6 +1451,37 @@ mod tests {
         }
     }
 
+    /// The decimator's blocked polyphase sums equal the FIR's definition, summed directly in
+    /// double precision (ends truncated and renormalised), for factors 2–4 and lengths that
+    /// leave a partial block and odd remainders.
+    #[test]
+    fn decimator_matches_its_definition() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for (ratio, n) in [(0.34, 1000usize), (0.2, 777), (0.12, 2049), (0.34, 61)] {
+            let dec = Decimator::plan(ratio, 6, 0.9).expect("slow enough");
+            let x: Vec<f32> = (0..n).map(|_| rng.gen_range(-1.0f32..1.0)).collect();
+            let (mut y, mut phases) = (Vec::new(), Vec::new());
+            dec.apply(&x, &mut y, &mut phases);
+            let half = dec.taps.len() / 2;
+            let f = dec.factor;
+            assert_eq!(y.len(), (n - 1) / f + 1, "factor {f} n {n}");
+            let mut worst = 0.0f64;
+            for (m, &got) in y.iter().enumerate() {
+                let (mut sum, mut w) = (0.0f64, 0.0f64);
+                for (k, &t) in dec.taps.iter().enumerate() {
+                    let i = (m * f + k) as isize - half as isize;
+                    if i >= 0 && (i as usize) < n {
+                        sum += t as f64 * x[i as usize] as f64;
+                        w += t as f64;
+                    }
+                }
+                worst = worst.max((got as f64 - sum / w).abs());
+            }
+            assert!(worst < 1e-6, "factor {f} n {n}: {worst}");
+        }
+    }
+
     /// Direct evaluation of the same kernel (sin and Bessel function at every tap, no table),
     /// as the oracle of the tabulated one.
     fn exact_eval(x: &[f64], u: f64, ratio: f64, half_width: usize, cutoff: f64) -> f64 {

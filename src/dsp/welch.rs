@@ -437,6 +437,25 @@ mod tests {
                 index: 7
             })
         );
+        // Infinities, in the vectorised part and in the tail, f64 and f32; the first is named.
+        for (bad, first) in [(vec![3usize, 17], 3usize), (vec![17], 17), (vec![12, 5], 5)] {
+            let mut x = vec![1.0f64; 18];
+            let mut y = vec![1.0f32; 18];
+            for (k, &i) in bad.iter().enumerate() {
+                x[i] = if k % 2 == 0 {
+                    f64::NEG_INFINITY
+                } else {
+                    f64::INFINITY
+                };
+                y[i] = f32::NAN;
+            }
+            let want = Err(DspError::NonFinite {
+                what: "welch input",
+                index: first,
+            });
+            assert_eq!(p.psd(&x, 1.0, &opts), want);
+            assert_eq!(p.psd(&y, 1.0, &opts), want);
+        }
         let bad = WelchOptions {
             segment_len: 8,
             overlap: 8,
