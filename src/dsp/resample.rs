@@ -1463,6 +1463,10 @@ mod tests {
             let x: Vec<f32> = (0..n).map(|_| rng.gen_range(-1.0f32..1.0)).collect();
             let (mut y, mut phases) = (Vec::new(), Vec::new());
             dec.apply(&x, &mut y, &mut phases);
+            // The portable body (what `apply` runs without AVX2) gives the same values.
+            let mut y_portable = Vec::new();
+            dec.apply_portable(&x, &mut y_portable, &mut phases);
+            assert_eq!(y, y_portable, "factor {} n {n}", dec.factor);
             let half = dec.taps.len() / 2;
             let f = dec.factor;
             assert_eq!(y.len(), (n - 1) / f + 1, "factor {f} n {n}");
