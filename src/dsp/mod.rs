@@ -76,6 +76,14 @@ fn ordered(lo: f64, hi: f64) -> bool {
 }
 
 /// The index of the first non-finite value, as a [`DspError::NonFinite`] naming `what`.
+/// True where the processor has AVX2 and FMA (run-time detection, cached by std): the
+/// condition under which `dsp` calls its functions compiled for them.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
 #[inline(always)]
 fn check_finite<T: Copy + Into<f64>>(what: &'static str, x: &[T]) -> Result<()> {
     // v·0 is 0 for a finite v and NaN for ±∞ and NaN; eight running sums of it stay finite

@@ -328,6 +328,49 @@ struct Run {
     x_hi: f64,
 }
 
+impl Run {
+    /// Chainage of point k.
+    #[inline(always)]
+    fn x(&self, k: usize) -> f64 {
+        ((self.k_first + k as f64) * self.dx)
+            .max(self.x_lo)
+            .min(self.x_hi)
+    }
+}
+
+/// The fast inverse of one track interval's Hermite cubic c(s) − c0 = ((p3·s + p2)·s + p1)·s
+/// (end slopes m0, m1 > 0 in chainage per interval, rise dc): a guess from the inverse Hermite
+/// cubic (through (0, 0) and (1, 1) in r = rel/dc with the inverse end slopes dc/m), then one
+/// Newton step, without branches.
+struct HermiteInverse {
+    p: [f64; 3],
+    b: [f64; 3],
+}
+
+impl HermiteInverse {
+    #[inline(always)]
+    fn new(dc: f64, m0: f64, m1: f64) -> Self {
+        let (g0, g1) = (dc / m0, dc / m1);
+        HermiteInverse {
+            p: [m0, 3.0 * dc - 2.0 * m0 - m1, m0 + m1 - 2.0 * dc],
+            b: [g0, 3.0 - 2.0 * g0 - g1, g0 + g1 - 2.0],
+        }
+    }
+
+    /// (s, hit) for the chainage `rel` above c0 (r = rel/dc): hit when s lies in [0, 1] and
+    /// the cubic's residual at s is within `tol` (NaN is a miss).
+    #[inline(always)]
+    fn solve(&self, r: f64, rel: f64, tol: f64) -> (f64, bool) {
+        let ([p1, p2, p3], [b1, b2, b3]) = (self.p, self.b);
+        let guess = ((b3 * r + b2) * r + b1) * r;
+        let f = ((p3 * guess + p2) * guess + p1) * guess - rel;
+        let df = (3.0 * p3 * guess + 2.0 * p2) * guess + p1;
+        let fast = guess - f / df;
+        let res = ((p3 * fast + p2) * fast + p1) * fast - rel;
+        (fast, (0.0..=1.0).contains(&fast) && res.abs() <= tol)
+    }
+}
+
 /// The interpolated position track c(t), with its inverse.
 struct TrackCurve {
     t: Vec<f64>,
@@ -422,7 +465,13 @@ impl TrackCurve {
         (t_lo, t_hi): (f64, f64),
         times: &mut Vec<f64>,
     ) {
-        let grid_x = |i: usize| ((k_first + i as f64) * dx).clamp(x_lo, x_hi);
+        let grid = Run {
+            k_first,
+            dx,
+            x_lo,
+            x_hi,
+        };
+        let grid_x = |i: usize| grid.x(i);
         let last = self.t.len() - 2;
         let mut seg = 0;
         let mut i = 0;
@@ -472,8 +521,7 @@ impl TrackCurve {
     /// has them (4 points per instruction).
     fn invert_run(&self, j: usize, run: &Run, out: &mut [f64]) -> bool {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if super::avx2_fma() {
             // SAFETY: the processor supports the features the function is compiled for
             // (checked just above).
             return unsafe { self.invert_run_avx2(j, run, out) };
@@ -497,25 +545,13 @@ impl TrackCurve {
             return false;
         }
         let dc = c1 - c0;
-        let (p1, p2, p3) = (m0, 3.0 * dc - 2.0 * m0 - m1, m0 + m1 - 2.0 * dc);
         let tol = 1e-13 * dc.max(c0.abs());
-        let (g0, g1) = (dc / m0, dc / m1);
-        let (b1, b2, b3) = (g0, 3.0 - 2.0 * g0 - g1, g0 + g1 - 2.0);
+        let inverse = HermiteInverse::new(dc, m0, m1);
         let h = t1 - t0;
         let mut bad = 0u32;
         for (k, t) in out.iter_mut().enumerate() {
-            let x = ((run.k_first + k as f64) * run.dx)
-                .max(run.x_lo)
-                .min(run.x_hi);
-            let rel = x.max(c0).min(c1) - c0;
-            let r = rel / dc;
-            let guess = ((b3 * r + b2) * r + b1) * r;
-            let f = ((p3 * guess + p2) * guess + p1) * guess - rel;
-            let df = (3.0 * p3 * guess + 2.0 * p2) * guess + p1;
-            let fast = guess - f / df;
-            let res = ((p3 * fast + p2) * fast + p1) * fast - rel;
-            // NaN counts as a miss.
-            let hit = (0.0..=1.0).contains(&fast) && res.abs() <= tol;
+            let rel = run.x(k).max(c0).min(c1) - c0;
+            let (fast, hit) = inverse.solve(rel / dc, rel, tol);
             bad += u32::from(!hit);
             *t = t0 + fast * h;
         }
@@ -556,16 +592,8 @@ impl TrackCurve {
             // interval, the bracketed Newton iteration below starts again from the linear
             // guess.
             if m0 > 0.0 && m1 > 0.0 {
-                let (g0, g1) = (dc / m0, dc / m1);
-                let (b1, b2, b3) = (g0, 3.0 - 2.0 * g0 - g1, g0 + g1 - 2.0);
-                let r = s;
-                let guess = ((b3 * r + b2) * r + b1) * r;
-                let f = ((p3 * guess + p2) * guess + p1) * guess - rel;
-                let df = (3.0 * p3 * guess + 2.0 * p2) * guess + p1;
-                let fast = guess - f / df;
-                if (0.0..=1.0).contains(&fast)
-                    && (((p3 * fast + p2) * fast + p1) * fast - rel).abs() <= tol
-                {
+                let (fast, hit) = HermiteInverse::new(dc, m0, m1).solve(s, rel, tol);
+                if hit {
                     return t0 + fast * (t1 - t0);
                 }
             }
@@ -929,7 +957,7 @@ fn interpolate(
     out: &mut Vec<f32>,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+    if super::avx2_fma() {
         // SAFETY: the processor supports the features the function is compiled for (checked
         // just above).
         unsafe { interpolate_avx2(kernel, x, points, out) };
@@ -1070,8 +1098,7 @@ impl Decimator {
     /// [`interpolate`] is.
     fn apply(&self, x: &[f32], y: &mut Vec<f32>, phases: &mut Vec<f32>) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if super::avx2_fma() {
             // SAFETY: the processor supports the features the function is compiled for
             // (checked just above).
             unsafe { self.apply_avx2(x, y, phases) };
@@ -1564,9 +1591,7 @@ mod tests {
                     let exact = exact_eval(&x, u, ratio, half_width, 0.9);
                     worst = worst.max((fast as f64 - exact).abs());
                     #[cfg(target_arch = "x86_64")]
-                    if std::arch::is_x86_feature_detected!("avx2")
-                        && std::arch::is_x86_feature_detected!("fma")
-                    {
+                    if crate::dsp::avx2_fma() {
                         // SAFETY: the processor has AVX2 and FMA (checked just above).
                         let avx = unsafe { bank.eval::<Avx2Dot>(&x32, u) }.expect("interior");
                         worst = worst.max((avx as f64 - exact).abs());
