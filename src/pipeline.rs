@@ -77,9 +77,24 @@ pub struct ReplayOptions {
     pub modes: Option<crate::modes::ModesOptions>,
 }
 
+/// Messages per batch sent to the recorder thread.
+const REC_BATCH: usize = 64;
+
+/// A received message on its way into run.mcap.
+struct ToRecord {
+    accel: bool,
+    topic: String,
+    log_time_ns: u64,
+    publish_time_ns: u64,
+    raw: Vec<u8>,
+}
+
 /// One analysed (passage, sensor).
 struct Analysed {
+    /// The passage without its samples and chainage track (released once analysed, so the
+    /// reader reuses their memory for the passages still to come).
     passage: Passage,
+    samples_used: usize,
     rail: Rail,
     result: Result<PassageSpectra, String>,
 }
@@ -168,6 +183,14 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     };
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| out_err(&opts.out, format!("cannot create output directory: {e}")))?;
+    let mut outputs = vec!["sections.jsonl", "alerts.jsonl", "report.md"];
+    if opts.record {
+        outputs.push("run.mcap");
+    }
+    if opts.modes.is_some() {
+        outputs.push("modes.json");
+    }
+    let _retired = Retired::start(&opts.out, &outputs);
     let line_modes = opts.modes.as_ref().map(|m| {
         let mut m = m.clone();
         m.progress = opts.progress;
@@ -215,7 +238,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         .clamp(1, 4);
     let (pass_tx, pass_rx) = std::sync::mpsc::channel::<Passage>();
     let pass_rx = std::sync::Mutex::new(pass_rx);
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel::<ingest::Received>(1024);
+    // Messages go to the recorder in batches (a wake-up per message cost more than copying it).
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel::<Vec<ToRecord>>(16);
+    let mut rec_batch: Vec<ToRecord> = Vec::with_capacity(REC_BATCH);
     let mut analysed: Vec<Analysed> = Vec::new();
     let mut analysis_warnings: Vec<String> = Vec::new();
     std::thread::scope(|scope| {
@@ -223,10 +248,11 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             let (accel_schema, position_schema) = (&accel_schema, &position_schema);
             scope.spawn(move || {
                 let mut first_error: Option<String> = None;
-                for r in rec_rx {
-                    let (type_name, schema) = match &r.frame {
-                        Frame::Accel(_) => (AccelChunk::TYPE_NAME, accel_schema),
-                        Frame::Position(_) => (TrackPosition::TYPE_NAME, position_schema),
+                for r in rec_rx.iter().flatten() {
+                    let (type_name, schema) = if r.accel {
+                        (AccelChunk::TYPE_NAME, accel_schema)
+                    } else {
+                        (TrackPosition::TYPE_NAME, position_schema)
                     };
                     if let Err(e) = rec.write_raw(
                         &r.topic,
@@ -245,6 +271,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         let workers: Vec<_> = (0..n_workers)
             .map(|_| {
                 let (pass_rx, line) = (&pass_rx, &line);
+                let pool = assembler.sample_pool();
                 scope.spawn(move || {
                     let mut analyser = Analyser::new();
                     let mut out = Vec::new();
@@ -276,8 +303,14 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                                 section.id, p.passage_idx, p.sensor.sensor_id
                             ));
                         }
+                        // The sample buffers go back to the assembler for the passages to come.
+                        let samples_used = p.samples_used();
+                        let mut p = p;
+                        pool.give(&mut p);
+                        p.track = Vec::new();
                         out.push(Analysed {
                             passage: p,
+                            samples_used,
                             rail,
                             result,
                         });
@@ -298,7 +331,19 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         let _ = pass_tx.send(p);
                     }
                     if rec_thread.is_some() {
-                        let _ = rec_tx.send(r);
+                        // The decoded frame stays here (freed where it was made).
+                        rec_batch.push(ToRecord {
+                            accel: matches!(r.frame, Frame::Accel(_)),
+                            topic: r.topic,
+                            log_time_ns: r.log_time_ns,
+                            publish_time_ns: r.publish_time_ns,
+                            raw: r.raw,
+                        });
+                        if rec_batch.len() == REC_BATCH {
+                            let full =
+                                std::mem::replace(&mut rec_batch, Vec::with_capacity(REC_BATCH));
+                            let _ = rec_tx.send(full);
+                        }
                     }
                 }
                 Err(e) => {
@@ -325,6 +370,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             outcome.warnings.push(w);
         }
         drop(pass_tx);
+        if !rec_batch.is_empty() {
+            let _ = rec_tx.send(std::mem::take(&mut rec_batch));
+        }
         drop(rec_tx);
         for w in workers {
             if let Ok((out, warnings)) = w.join() {
@@ -573,7 +621,7 @@ fn judge_all(
                 t_start_s: p.t_start,
                 t_end_s: p.t_end,
                 speed_mps: spectra.map(|s| s.speed_mps).unwrap_or(p.mean_speed_mps),
-                samples_used: p.samples_used(),
+                samples_used: a.samples_used,
                 complete: p.complete,
                 issues: p.issues.clone(),
                 peaks,
@@ -767,6 +815,52 @@ fn diagnostics(line: &Line, o: &ReplayOutcome, t_ns: u64) -> DiagnosticArray {
 /// An alert as a JSON object with the CorrugationAlert field names (NaN -> null).
 pub fn alert_json(a: &CorrugationAlert) -> serde_json::Value {
     serde_json::to_value(a).unwrap_or(serde_json::Value::Null)
+}
+
+/// The previous run's outputs in the output directory, moved out of the way (a rename) and
+/// deleted on a thread of their own, joined on drop. Overwriting them in place cost a re-run
+/// ≈ 20 ms on its critical path: ext4 frees a truncated file's pages on the spot and flushes a
+/// truncated-and-rewritten file when it is closed. A file that cannot be moved is left to be
+/// overwritten.
+struct Retired(Option<std::thread::JoinHandle<()>>);
+
+impl Retired {
+    fn start(dir: &Path, names: &[&str]) -> Retired {
+        let moved: Vec<PathBuf> = names
+            .iter()
+            .filter_map(|name| {
+                let old = dir.join(name);
+                let to = dir.join(format!(".{name}.old-{}", std::process::id()));
+                (old.is_file() && std::fs::rename(&old, &to).is_ok()).then_some(to)
+            })
+            .collect();
+        if moved.is_empty() {
+            return Retired(None);
+        }
+        let remove = move || {
+            for f in &moved {
+                let _ = std::fs::remove_file(f);
+            }
+        };
+        match std::thread::Builder::new()
+            .name("retire-outputs".into())
+            .spawn(remove.clone())
+        {
+            Ok(h) => Retired(Some(h)),
+            Err(_) => {
+                remove();
+                Retired(None)
+            }
+        }
+    }
+}
+
+impl Drop for Retired {
+    fn drop(&mut self) {
+        if let Some(h) = self.0.take() {
+            let _ = h.join();
+        }
+    }
 }
 
 fn write_jsonl<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), ReplayError> {

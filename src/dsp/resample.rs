@@ -204,7 +204,7 @@ pub fn resample_to_distance<T: Sample>(
         decimated,
         phases,
     } = &mut scratch;
-    times.clear();
+    empty_with_capacity(times, n_out);
     curve.invert_grid(k_first, dx, n_out, (x_lo, x_hi), (t_lo, t_hi), times);
 
     // Relative bandwidth of the kernel at every grid point (local output rate / input rate),
@@ -257,6 +257,15 @@ pub fn resample_to_distance<T: Sample>(
         dx_m: dx,
         values,
     })
+}
+
+/// Empties `v` and makes room for `n` elements: a buffer too small is replaced, not grown (its
+/// contents are not needed, and growing copies them into freshly faulted pages).
+fn empty_with_capacity<T>(v: &mut Vec<T>, n: usize) {
+    v.clear();
+    if v.capacity() < n {
+        *v = Vec::with_capacity(n);
+    }
 }
 
 /// A sample type [`resample_to_distance`] accepts. The interpolation sums in single
@@ -1120,11 +1129,11 @@ impl Decimator {
         let taps = &self.taps[..];
         let half = taps.len() / 2;
         let n_dec = (n - 1) / f + 1;
-        y.clear();
+        empty_with_capacity(y, n_dec);
         y.resize(n_dec, 0.0);
         // Component p holds x[i·f + p], i < len_p; stored one after the other, each padded to
         // n_dec so that component p starts at p·n_dec.
-        phases.clear();
+        empty_with_capacity(phases, f * n_dec);
         phases.resize(f * n_dec, 0.0);
         if f == 2 {
             // The usual factor: one pass over sample pairs.

@@ -112,23 +112,19 @@ impl Psd {
     }
 }
 
-/// One planned segment length: FFT, window and buffers.
+/// One planned segment length: FFT and window (shared, see [`shared_plan`]) and this
+/// planner's buffers.
 struct Plan {
     fft: Arc<dyn Fft<f64>>,
-    window: Vec<f64>,
+    window: Arc<[f64]>,
     window_sq_sum: f64,
     buf: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
 }
 
 impl Plan {
-    fn new(planner: &mut FftPlanner<f64>, n: usize) -> Self {
-        let fft = planner.plan_fft_forward(n);
-        // scipy.signal.get_window('hann', n) with fftbins=True: the periodic Hann window.
-        let window: Vec<f64> = (0..n)
-            .map(|j| 0.5 - 0.5 * (std::f64::consts::TAU * j as f64 / n as f64).cos())
-            .collect();
-        let window_sq_sum = window.iter().map(|w| w * w).sum();
+    fn new(n: usize) -> Self {
+        let (fft, window, window_sq_sum) = shared_plan(n);
         let scratch = vec![Complex::new(0.0, 0.0); fft.get_inplace_scratch_len()];
         Plan {
             fft,
@@ -140,11 +136,37 @@ impl Plan {
     }
 }
 
+/// The FFT plan, window and window power of one segment length.
+type SharedPlan = (Arc<dyn Fft<f64>>, Arc<[f64]>, f64);
+
+/// FFT plans and windows by segment length, made once per process and shared by every
+/// [`WelchPlanner`] (each worker has its own): planning and the twiddle tables are paid once.
+fn shared_plan(n: usize) -> SharedPlan {
+    type Cache = (FftPlanner<f64>, HashMap<usize, SharedPlan>);
+    static CACHE: std::sync::OnceLock<std::sync::Mutex<Cache>> = std::sync::OnceLock::new();
+    let cache = CACHE.get_or_init(|| std::sync::Mutex::new((FftPlanner::new(), HashMap::new())));
+    // A poisoned lock still holds complete entries (an entry is inserted whole).
+    let mut guard = cache.lock().unwrap_or_else(|e| e.into_inner());
+    let (planner, plans) = &mut *guard;
+    plans
+        .entry(n)
+        .or_insert_with(|| {
+            let fft = planner.plan_fft_forward(n);
+            // scipy.signal.get_window('hann', n) with fftbins=True: the periodic Hann window.
+            let window: Arc<[f64]> = (0..n)
+                .map(|j| 0.5 - 0.5 * (std::f64::consts::TAU * j as f64 / n as f64).cos())
+                .collect();
+            let window_sq_sum = window.iter().map(|w| w * w).sum();
+            (fft, window, window_sq_sum)
+        })
+        .clone()
+}
+
 /// Welch estimator that caches one FFT plan, window and scratch buffers per segment length.
 ///
-/// Not `Sync`-shared: give each worker its own planner (they are cheap once warmed up).
+/// Not `Sync`-shared: give each worker its own planner (its buffers; the FFT plans and windows
+/// are shared process-wide).
 pub struct WelchPlanner {
-    planner: FftPlanner<f64>,
     plans: HashMap<usize, Plan>,
 }
 
@@ -168,7 +190,6 @@ impl WelchPlanner {
     /// An empty planner; plans are made on first use of each segment length.
     pub fn new() -> Self {
         WelchPlanner {
-            planner: FftPlanner::new(),
             plans: HashMap::new(),
         }
     }
@@ -245,8 +266,7 @@ impl WelchPlanner {
         }
         check_finite("welch input", x)?;
 
-        let planner = &mut self.planner;
-        let plan = self.plans.entry(n).or_insert_with(|| Plan::new(planner, n));
+        let plan = self.plans.entry(n).or_insert_with(|| Plan::new(n));
 
         let n_bins = n / 2 + 1;
         out.bin_width = sample_rate / n as f64;
@@ -263,7 +283,7 @@ impl WelchPlanner {
             let b = &x[(seg + 1) * step..(seg + 1) * step + n];
             let mean_a = mean(a);
             let mean_b = mean(b);
-            for (((z, &xa), &xb), &w) in plan.buf.iter_mut().zip(a).zip(b).zip(&plan.window) {
+            for (((z, &xa), &xb), &w) in plan.buf.iter_mut().zip(a).zip(b).zip(plan.window.iter()) {
                 *z = Complex::new((xa.into() - mean_a) * w, (xb.into() - mean_b) * w);
             }
             plan.fft
@@ -281,7 +301,7 @@ impl WelchPlanner {
         if seg < n_seg {
             let a = &x[seg * step..seg * step + n];
             let mean_a = mean(a);
-            for ((z, &xa), &w) in plan.buf.iter_mut().zip(a).zip(&plan.window) {
+            for ((z, &xa), &w) in plan.buf.iter_mut().zip(a).zip(plan.window.iter()) {
                 *z = Complex::new((xa.into() - mean_a) * w, 0.0);
             }
             plan.fft

@@ -114,6 +114,50 @@ impl Passage {
     }
 }
 
+/// Sample buffers handed back by whoever consumed the passages, reused for the next ones: a
+/// fresh multi-megabyte buffer costs page faults comparable to the analysis of its samples.
+/// Cloning shares the pool (it may be handed to other threads).
+#[derive(Debug, Clone, Default)]
+pub struct SamplePool(std::sync::Arc<std::sync::Mutex<Vec<Vec<f32>>>>);
+
+impl SamplePool {
+    /// Buffers kept at most (more are freed).
+    const KEEP: usize = 16;
+
+    /// Takes back the sample buffers of a consumed passage (its segments are emptied).
+    pub fn give(&self, passage: &mut Passage) {
+        let Ok(mut pool) = self.0.lock() else { return };
+        for g in passage.segments.drain(..) {
+            if pool.len() < Self::KEEP && g.samples.capacity() > 0 {
+                pool.push(g.samples);
+            }
+        }
+    }
+
+    /// An empty buffer for `n` samples: the smallest pooled one that holds them, else the
+    /// largest pooled one (grown), else a new one.
+    fn take(&self, n: usize) -> Vec<f32> {
+        let mut v = self
+            .0
+            .lock()
+            .ok()
+            .and_then(|mut pool| {
+                let fit = (0..pool.len())
+                    .filter(|&i| pool[i].capacity() >= n)
+                    .min_by_key(|&i| pool[i].capacity());
+                let pick = fit.or_else(|| (0..pool.len()).max_by_key(|&i| pool[i].capacity()));
+                pick.map(|i| pool.swap_remove(i))
+            })
+            .unwrap_or_default();
+        v.clear();
+        if v.capacity() < n {
+            // Nothing to copy: replace rather than grow.
+            v = Vec::with_capacity(n);
+        }
+        v
+    }
+}
+
 /// Options of the assembler.
 #[derive(Debug, Clone)]
 pub struct AssemblerOptions {
@@ -250,6 +294,7 @@ pub struct Assembler {
     last_log_time_ns: u64,
     warnings: Vec<String>,
     dropped_positions: usize,
+    pool: SamplePool,
 }
 
 impl Assembler {
@@ -272,7 +317,13 @@ impl Assembler {
             last_log_time_ns: 0,
             warnings: Vec::new(),
             dropped_positions: 0,
+            pool: SamplePool::default(),
         }
+    }
+
+    /// The pool the passages' sample buffers come from; give consumed passages back to it.
+    pub fn sample_pool(&self) -> SamplePool {
+        self.pool.clone()
     }
 
     pub fn line(&self) -> &Line {
@@ -924,10 +975,12 @@ impl Assembler {
                     .position(|v| !v.is_finite())
                     .map_or(i1, |p| start + p);
                 if i > start {
+                    let mut samples = self.pool.take(i - start);
+                    samples.extend_from_slice(&run.samples[start..i]);
                     segments.push(Segment {
                         t0: run.t0 + start as f64 / fs,
                         sample_rate_hz: fs,
-                        samples: run.samples[start..i].to_vec(),
+                        samples,
                     });
                     *rate_counts.entry(fs.to_bits()).or_insert(0) += i - start;
                 }
@@ -1042,7 +1095,10 @@ impl Assembler {
         }
         let consistent = resid.iter().zip(&smooth).all(|(r, s)| (r - s).abs() <= 0.5);
         let step = self.opts.track_step_s;
-        let mut out = Vec::new();
+        // Sized once: growing a multi-megabyte track by doubling cost more than filling it.
+        let span = fixes[fixes.len() - 1].t - fixes[0].t;
+        let mut out =
+            Vec::with_capacity(((span / step).ceil() as usize).saturating_add(fixes.len() + 1));
         for i in 0..fixes.len() - 1 {
             let (a, b) = (fixes[i], fixes[i + 1]);
             let h = b.t - a.t;
@@ -1095,14 +1151,15 @@ impl Assembler {
             v: last.v,
         });
         // Enforce strictly increasing chainage (a standing train or noise can violate it).
-        let mut clean: Vec<TrackPoint> = Vec::with_capacity(out.len());
-        for p in out {
-            match clean.last() {
-                Some(q) if p.x <= q.x => {}
-                _ => clean.push(p),
+        let mut last_x: Option<f64> = None;
+        out.retain(|p| {
+            let keep = !last_x.is_some_and(|q| p.x <= q);
+            if keep {
+                last_x = Some(p.x);
             }
-        }
-        clean
+            keep
+        });
+        out
     }
 
     /// Drops positions and samples that no open or pending passage can need any more.
@@ -1360,6 +1417,74 @@ mod tests {
     /// Constant 10 m/s from chainage 50 m.
     fn steady(t: f64) -> (f64, f64) {
         (50.0 + 10.0 * t, 10.0)
+    }
+
+    /// Passages built from buffers handed back to the pool hold exactly their own samples: a
+    /// shuttle over A and B (six passages) with every sample numbered by its time index, each
+    /// passage checked against the numbering and given back before the next is built.
+    #[test]
+    fn recycled_sample_buffers_hold_exactly_their_passage() {
+        let v = 20.0;
+        let leg = 300.0 / v;
+        let lead = |t: f64| -> (f64, f64) {
+            let k = (t / leg).floor();
+            let s = t - k * leg;
+            if (k as i64) % 2 == 0 {
+                (50.0 + v * s, v)
+            } else {
+                (350.0 - v * s, v)
+            }
+        };
+        let mut a = Assembler::new(line(), AssemblerOptions::default());
+        let pool = a.sample_pool();
+        let (fs, chunk) = (1000.0, 100usize);
+        let mut seen = 0;
+        let mut reused = 0;
+        let mut given: Vec<*const f32> = Vec::new();
+        let mut check = |mut p: Passage| {
+            assert!(p.complete, "{:?}", p.issues);
+            assert_eq!(p.segments.len(), 1);
+            let g = &p.segments[0];
+            let i0 = (g.t0 * fs).round();
+            for (k, &x) in g.samples.iter().enumerate() {
+                assert_eq!(x, (i0 + k as f64) as f32, "passage {seen} sample {k}");
+            }
+            if given.contains(&g.samples.as_ptr()) {
+                reused += 1;
+            }
+            given.push(g.samples.as_ptr());
+            seen += 1;
+            pool.give(&mut p);
+            assert!(p.segments.is_empty());
+        };
+        let n_chunks = (45.0 * fs) as usize / chunk;
+        for ch in 0..n_chunks {
+            let t0 = (ch * chunk) as f64 / fs;
+            let t1 = t0 + chunk as f64 / fs;
+            // Fixes at 50 Hz (five per chunk) up to the chunk's end, then the chunk.
+            for k in 5 * ch + usize::from(ch > 0)..=5 * ch + 5 {
+                let t = k as f64 / 50.0;
+                let (x, sp) = lead(t);
+                let fix = TrackPosition {
+                    header: stamp(t),
+                    line_id: "t".into(),
+                    chainage_m: x,
+                    speed_mps: sp,
+                };
+                for p in a.push_position((t * 1e9) as u64 + 1_000_000_000, &fix) {
+                    check(p);
+                }
+            }
+            let samples: Vec<f32> = (0..chunk).map(|j| (ch * chunk + j) as f32).collect();
+            for p in a.push_accel((t1 * 1e9) as u64 + 1_000_000_000, &ab1l(t0, 0, fs, samples)) {
+                check(p);
+            }
+        }
+        for p in a.finish() {
+            check(p);
+        }
+        assert_eq!(seen, 6);
+        assert!(reused >= 4, "only {reused} of 6 passages reused a buffer");
     }
 
     /// Regression (contract audit finding 1): a shuttle forward, back and forward again over

@@ -187,6 +187,28 @@ fn demo_run_is_judged_right_against_its_hidden_truth() {
             .collect::<Vec<_>>()
     };
     assert_eq!(ids(&o), ids(&o2));
+    // A re-run into a used output directory replaces every output (stale contents planted
+    // first) and leaves nothing else behind.
+    std::fs::write(out.join("sections.jsonl"), "stale\n").unwrap();
+    std::fs::write(out.join("run.mcap"), vec![7u8; 1 << 20]).unwrap();
+    let o3 = replay(&bag, &line, &out);
+    assert_eq!(ids(&o3), ids(&o2));
+    for f in ["sections.jsonl", "alerts.jsonl", "report.md", "run.mcap"] {
+        assert!(
+            std::fs::read(out.join(f)).unwrap()
+                == std::fs::read(tmp.path().join("out2").join(f)).unwrap(),
+            "{f} of the re-run differs from the same run into a fresh directory"
+        );
+    }
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["alerts.jsonl", "report.md", "run.mcap", "sections.jsonl"]
+    );
 }
 
 #[test]
