@@ -879,13 +879,51 @@ impl Bank {
         // SAFETY: the caller's guarantee is the one `lerp_dot` needs.
         Some(unsafe { D::lerp_dot(r0, r1, taps, f) })
     }
+
+    /// [`eval`](Self::eval) at eight positions at once (the same values, bit for bit); `None`
+    /// if any of them is not interior.
+    ///
+    /// # Safety
+    /// As [`LerpDot::lerp_dot`] for `D`.
+    #[inline(always)]
+    unsafe fn eval8<D: LerpDot>(&self, x: &[f32], us: &[f64; 8]) -> Option<[f32; 8]> {
+        let mut args: [Lerp<'_>; 8] = [(&[], &[], &[], 0.0); 8];
+        for (arg, &u) in args.iter_mut().zip(us) {
+            let j0 = floor_pos(u);
+            let start = j0.checked_sub(self.left)?;
+            let taps = x.get(start..start + self.len)?;
+            let phase = (u - j0 as f64) * BANK_PHASES as f64;
+            let p = floor_pos(phase).min(BANK_PHASES - 1);
+            let f = (phase - p as f64) as f32;
+            let r0 = &self.rows[p * self.len..(p + 1) * self.len];
+            let r1 = &self.rows[(p + 1) * self.len..(p + 2) * self.len];
+            *arg = (r0, r1, taps, f);
+        }
+        // SAFETY: the caller's guarantee is the one `lerp_dot8` needs.
+        Some(unsafe { D::lerp_dot8(&args) })
+    }
 }
+
+/// The arguments of one [`LerpDot::lerp_dot`]: rows a and b, the samples, the fraction.
+type Lerp<'a> = (&'a [f32], &'a [f32], &'a [f32], f32);
 
 /// The bank's inner product (see [`lerp_dot`]), portable or with AVX2/FMA intrinsics.
 trait LerpDot {
     /// # Safety
     /// The processor has the features the implementation needs ([`Avx2Dot`]: AVX2 and FMA).
     unsafe fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32;
+
+    /// Eight [`lerp_dot`](Self::lerp_dot)s, each rounded exactly as one alone.
+    ///
+    /// # Safety
+    /// As [`lerp_dot`](Self::lerp_dot).
+    #[inline(always)]
+    unsafe fn lerp_dot8(args: &[Lerp<'_>; 8]) -> [f32; 8] {
+        // SAFETY: the caller's guarantee is the one `lerp_dot` needs.
+        std::array::from_fn(|k| unsafe {
+            Self::lerp_dot(args[k].0, args[k].1, args[k].2, args[k].3)
+        })
+    }
 }
 
 struct PortableDot;
@@ -924,6 +962,61 @@ impl LerpDot for Avx2Dot {
             let q = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
             let d = _mm_add_ps(q, _mm_movehl_ps(q, q));
             _mm_cvtss_f32(_mm_add_ss(d, _mm_shuffle_ps::<1>(d, d)))
+        }
+    }
+
+    /// The eight lane vectors as in `lerp_dot`, then one transposed reduction that adds, for
+    /// every output, the same pairs in the same order as `lerp_dot`'s horizontal sum
+    /// ((l₀+l₄ + l₂+l₆) + (l₁+l₅ + l₃+l₇)), so each value is bit-identical to `lerp_dot`'s;
+    /// the eight independent chains and the shared reduction are what make it faster.
+    #[inline(always)]
+    unsafe fn lerp_dot8(args: &[Lerp<'_>; 8]) -> [f32; 8] {
+        use std::arch::x86_64::*;
+        let n = args[0].0.len();
+        assert!(
+            n % 8 == 0
+                && args
+                    .iter()
+                    .all(|(a, b, x, _)| a.len() == n && b.len() == n && x.len() == n)
+        );
+        // SAFETY: as in `lerp_dot` (features guaranteed by the caller; every load reads 8
+        // floats at i < n, n a multiple of 8 and every slice of length n, asserted above).
+        unsafe {
+            let mut v = [_mm256_setzero_ps(); 8];
+            for (vk, &(a, b, x, f)) in v.iter_mut().zip(args) {
+                let (mut sa, mut sb) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+                let mut i = 0;
+                while i < n {
+                    let xv = _mm256_loadu_ps(x.as_ptr().add(i));
+                    sa = _mm256_fmadd_ps(_mm256_loadu_ps(a.as_ptr().add(i)), xv, sa);
+                    sb = _mm256_fmadd_ps(_mm256_loadu_ps(b.as_ptr().add(i)), xv, sb);
+                    i += 8;
+                }
+                *vk = _mm256_fmadd_ps(_mm256_set1_ps(f), _mm256_sub_ps(sb, sa), sa);
+            }
+            // q_k = low half + high half of v_k, outputs k and k + 4 side by side.
+            let half = |lo: __m256, hi: __m256| {
+                _mm256_add_ps(
+                    _mm256_permute2f128_ps::<0x20>(lo, hi),
+                    _mm256_permute2f128_ps::<0x31>(lo, hi),
+                )
+            };
+            let (q04, q15, q26, q37) = (
+                half(v[0], v[4]),
+                half(v[1], v[5]),
+                half(v[2], v[6]),
+                half(v[3], v[7]),
+            );
+            // Per 128-bit lane: [q₀+q₂ of k, of k+1, q₁+q₃ of k, of k+1].
+            let xy = _mm256_add_ps(_mm256_unpacklo_ps(q04, q15), _mm256_unpackhi_ps(q04, q15));
+            let zw = _mm256_add_ps(_mm256_unpacklo_ps(q26, q37), _mm256_unpackhi_ps(q26, q37));
+            let s = _mm256_add_ps(
+                _mm256_shuffle_ps::<0x44>(xy, zw),
+                _mm256_shuffle_ps::<0xEE>(xy, zw),
+            );
+            let mut out = [0.0f32; 8];
+            _mm256_storeu_ps(out.as_mut_ptr(), s);
+            out
         }
     }
 }
@@ -1010,16 +1103,37 @@ unsafe fn interpolate_with<D: LerpDot>(
     // The grid cell [lo, hi) of the current bank, so the logarithm is taken only on a change.
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut bank: Option<std::rc::Rc<Bank>> = None;
-    for (u, ratio) in points {
-        if !(ratio >= lo && ratio < hi) {
-            let q = (ratio.log2() * BANK_RATIOS_PER_OCTAVE).floor() as i64;
-            lo = (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
-            hi = ((q + 1) as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
-            bank = Bank::cached(kernel, q);
+    let mut points = points;
+    let mut block = [(0.0f64, 0.0f64); 8];
+    loop {
+        let mut n = 0;
+        for (slot, p) in block.iter_mut().zip(points.by_ref()) {
+            *slot = p;
+            n += 1;
         }
-        // SAFETY: the caller's guarantee is the one `eval` needs.
-        let v = bank.as_ref().and_then(|b| unsafe { b.eval::<D>(x, u) });
-        out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio) as f32));
+        if n == 0 {
+            break;
+        }
+        // Eight interior points of the current bank at once (the usual case), else one by one.
+        if n == 8 && block.iter().all(|&(_, r)| r >= lo && r < hi) {
+            let us = block.map(|(u, _)| u);
+            // SAFETY: the caller's guarantee is the one `eval8` needs.
+            if let Some(v) = bank.as_ref().and_then(|b| unsafe { b.eval8::<D>(x, &us) }) {
+                out.extend_from_slice(&v);
+                continue;
+            }
+        }
+        for &(u, ratio) in &block[..n] {
+            if !(ratio >= lo && ratio < hi) {
+                let q = (ratio.log2() * BANK_RATIOS_PER_OCTAVE).floor() as i64;
+                lo = (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+                hi = ((q + 1) as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+                bank = Bank::cached(kernel, q);
+            }
+            // SAFETY: the caller's guarantee is the one `eval` needs.
+            let v = bank.as_ref().and_then(|b| unsafe { b.eval::<D>(x, u) });
+            out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio) as f32));
+        }
     }
 }
 
@@ -1612,6 +1726,57 @@ mod tests {
             assert!(evaluated >= 2000, "too few banks fit: {evaluated}");
             assert!(worst <= 2e-6 * rms, "half_width {half_width}: {worst}");
         }
+    }
+
+    /// Eight outputs at once are the eight single outputs bit for bit, on both code paths, and
+    /// `None` as soon as one position is not interior.
+    #[test]
+    fn bank_eval8_is_eval_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(29);
+        let x: Vec<f32> = (0..3000).map(|_| rng.gen_range(-1.0f32..1.0)).collect();
+        let mut banks = 0;
+        for half_width in [6, 16] {
+            let kernel = Kernel::new(half_width, 0.9);
+            for q in [-400, -200, -100, -1] {
+                let ratio = (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+                // (Too wide a kernel for a bank at the lowest ratio with the wider kernel.)
+                let Some(bank) = Bank::new(&kernel, ratio) else {
+                    continue;
+                };
+                banks += 1;
+                for _ in 0..50 {
+                    let us: [f64; 8] = std::array::from_fn(|_| rng.gen_range(100.0..2900.0));
+                    // SAFETY: PortableDot needs no processor feature.
+                    let one: Vec<f32> = us
+                        .iter()
+                        .map(|&u| unsafe { bank.eval::<PortableDot>(&x, u) }.unwrap())
+                        .collect();
+                    // SAFETY: as above.
+                    let eight = unsafe { bank.eval8::<PortableDot>(&x, &us) }.unwrap();
+                    assert_eq!(
+                        one.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        eight.map(f32::to_bits)
+                    );
+                    #[cfg(target_arch = "x86_64")]
+                    if crate::dsp::avx2_fma() {
+                        // SAFETY: the processor has AVX2 and FMA (checked just above).
+                        let one: Vec<u32> = us
+                            .iter()
+                            .map(|&u| unsafe { bank.eval::<Avx2Dot>(&x, u) }.unwrap().to_bits())
+                            .collect();
+                        // SAFETY: as above.
+                        let eight = unsafe { bank.eval8::<Avx2Dot>(&x, &us) }.unwrap();
+                        assert_eq!(one, eight.map(f32::to_bits));
+                    }
+                }
+                let mut us = [1000.0; 8];
+                us[5] = 0.5; // too close to the start for the row
+                             // SAFETY: PortableDot needs no processor feature.
+                assert!(unsafe { bank.eval8::<PortableDot>(&x, &us) }.is_none());
+            }
+        }
+        assert!(banks >= 7, "only {banks} banks tested");
     }
 
     #[test]
