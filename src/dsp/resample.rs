@@ -1245,50 +1245,70 @@ impl Decimator {
         let n_dec = (n - 1) / f + 1;
         empty_with_capacity(y, n_dec);
         y.resize(n_dec, 0.0);
-        // Component p holds x[i·f + p], i < len_p; stored one after the other, each padded to
-        // n_dec so that component p starts at p·n_dec.
-        empty_with_capacity(phases, f * n_dec);
-        phases.resize(f * n_dec, 0.0);
-        if f == 2 {
-            // The usual factor: one pass over sample pairs.
-            let (even, odd) = phases.split_at_mut(n_dec);
-            for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(x.chunks_exact(2)) {
-                *e = pair[0];
-                *o = pair[1];
-            }
-            if n % 2 == 1 {
-                even[n_dec - 1] = x[n - 1];
-            }
-        } else {
-            for (p, component) in phases.chunks_exact_mut(n_dec).enumerate() {
-                for (c, &v) in component.iter_mut().zip(x[p..].iter().step_by(f)) {
-                    *c = v;
-                }
-            }
-        }
-        // Tap k reads x[m·f + k − half] = component p at index m + q, with k − half = q·f + p.
-        let offsets: Vec<(usize, isize)> = (0..taps.len())
-            .map(|k| {
-                let d = k as isize - half as isize;
-                let (q, p) = (d.div_euclid(f as isize), d.rem_euclid(f as isize) as usize);
-                (p * n_dec, q)
-            })
-            .collect();
+        // Tap k reads x[m·f + k − half] = component p (x[i·f + p]) at index m + q, with
+        // k − half = q·f + p, q in [q_lo, q_hi].
+        let q_lo = -(half.div_ceil(f) as isize);
+        let q_hi = (half / f) as isize;
+        let reach = (q_hi - q_lo) as usize;
         // Interior: every tap inside x, i.e. m·f ≥ half and m·f + half ≤ n − 1.
         let m_lo = half.div_ceil(f);
         let m_end = if n > half { (n - 1 - half) / f + 1 } else { 0 };
+        // The interior in blocks of outputs; per block the components it reads, one after the
+        // other (component p at p·len), in a small buffer that stays in cache (a polyphase copy
+        // of the whole input cost a multi-megabyte buffer, written to memory and read back).
+        let len = DECIMATION_SPAN + reach;
+        empty_with_capacity(phases, f * len);
+        phases.resize(f * len, 0.0);
+        let offsets: Vec<(usize, usize)> = (0..taps.len())
+            .map(|k| {
+                let d = k as isize - half as isize;
+                let (q, p) = (d.div_euclid(f as isize), d.rem_euclid(f as isize) as usize);
+                (p * len, (q - q_lo) as usize)
+            })
+            .collect();
         let mut m = m_lo;
         while m + DECIMATION_BLOCK <= m_end {
-            let mut acc = [0.0f32; DECIMATION_BLOCK];
-            for (&t, &(base, q)) in taps.iter().zip(&offsets) {
-                let start = (base as isize + m as isize + q) as usize;
-                let xs = &phases[start..start + DECIMATION_BLOCK];
-                for (a, &v) in acc.iter_mut().zip(xs) {
-                    *a += t * v;
+            let span = (m_end - m).min(DECIMATION_SPAN) / DECIMATION_BLOCK * DECIMATION_BLOCK;
+            // Local index j of component p is x[(m + q_lo + j)·f + p]; entries outside x are
+            // never read (they belong to no tap of an interior output).
+            let first = (m as isize + q_lo) * f as isize;
+            let count = span + reach;
+            if f == 2 && first >= 0 && first as usize + 2 * count <= n {
+                // The usual factor: one pass over sample pairs.
+                let pairs = &x[first as usize..first as usize + 2 * count];
+                let (even, odd) = phases.split_at_mut(len);
+                for ((e, o), pair) in even
+                    .iter_mut()
+                    .zip(odd.iter_mut())
+                    .zip(pairs.chunks_exact(2))
+                {
+                    *e = pair[0];
+                    *o = pair[1];
+                }
+            } else {
+                for (p, component) in phases.chunks_exact_mut(len).enumerate() {
+                    for (j, c) in component[..count].iter_mut().enumerate() {
+                        let i = first + (j * f + p) as isize;
+                        *c = if i >= 0 && (i as usize) < n {
+                            x[i as usize]
+                        } else {
+                            0.0
+                        };
+                    }
                 }
             }
-            y[m..m + DECIMATION_BLOCK].copy_from_slice(&acc);
-            m += DECIMATION_BLOCK;
+            for b in (0..span).step_by(DECIMATION_BLOCK) {
+                let mut acc = [0.0f32; DECIMATION_BLOCK];
+                for (&t, &(base, q)) in taps.iter().zip(&offsets) {
+                    let start = base + b + q;
+                    let xs = &phases[start..start + DECIMATION_BLOCK];
+                    for (a, &v) in acc.iter_mut().zip(xs) {
+                        *a += t * v;
+                    }
+                }
+                y[m + b..m + b + DECIMATION_BLOCK].copy_from_slice(&acc);
+            }
+            m += span;
         }
         // The rest one by one: the interior tail directly, the ends truncated.
         let (head, tail) = (0..m_lo.min(m), m.max(m_lo)..n_dec);
@@ -1310,6 +1330,8 @@ impl Decimator {
 
 /// Decimated outputs computed together (four AVX registers of eight).
 const DECIMATION_BLOCK: usize = 32;
+/// Decimated outputs per block of the polyphase buffer (a multiple of [`DECIMATION_BLOCK`]).
+const DECIMATION_SPAN: usize = 2048;
 
 /// Σ a[i]·b[i] over equal-length slices in single precision, with eight independent partial
 /// sums (vectorisable: eight lanes per instruction inside [`interpolate`] where it is
@@ -1608,7 +1630,15 @@ mod tests {
     fn decimator_matches_its_definition() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        for (ratio, n) in [(0.34, 1000usize), (0.2, 777), (0.12, 2049), (0.34, 61)] {
+        // Lengths of one and of several polyphase blocks (DECIMATION_SPAN outputs each).
+        for (ratio, n) in [
+            (0.34, 1000usize),
+            (0.2, 777),
+            (0.12, 2049),
+            (0.34, 61),
+            (0.34, 20001),
+            (0.12, 30000),
+        ] {
             let dec = Decimator::plan(ratio, 6, 0.9).expect("slow enough");
             let x: Vec<f32> = (0..n).map(|_| rng.gen_range(-1.0f32..1.0)).collect();
             let (mut y, mut phases) = (Vec::new(), Vec::new());
