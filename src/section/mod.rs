@@ -134,27 +134,22 @@ impl SamplePool {
         }
     }
 
-    /// An empty buffer for `n` samples: the smallest pooled one that holds them, else the
-    /// largest pooled one (grown), else a new one.
+    /// An empty buffer for `n` samples: the smallest pooled one that holds them, else a new
+    /// one (the pooled ones stay for smaller passages).
     fn take(&self, n: usize) -> Vec<f32> {
-        let mut v = self
-            .0
-            .lock()
-            .ok()
-            .and_then(|mut pool| {
-                let fit = (0..pool.len())
-                    .filter(|&i| pool[i].capacity() >= n)
-                    .min_by_key(|&i| pool[i].capacity());
-                let pick = fit.or_else(|| (0..pool.len()).max_by_key(|&i| pool[i].capacity()));
-                pick.map(|i| pool.swap_remove(i))
-            })
-            .unwrap_or_default();
-        v.clear();
-        if v.capacity() < n {
-            // Nothing to copy: replace rather than grow.
-            v = Vec::with_capacity(n);
+        let fit = self.0.lock().ok().and_then(|mut pool| {
+            (0..pool.len())
+                .filter(|&i| pool[i].capacity() >= n)
+                .min_by_key(|&i| pool[i].capacity())
+                .map(|i| pool.swap_remove(i))
+        });
+        match fit {
+            Some(mut v) => {
+                v.clear();
+                v
+            }
+            None => Vec::with_capacity(n),
         }
-        v
     }
 }
 
@@ -200,7 +195,18 @@ struct Run {
     samples: Vec<f32>,
 }
 
+/// Samples a new run makes room for at once (51 s at 20.48 kHz): growing a run by doubling
+/// copied it into ever larger, freshly faulted buffers (untouched capacity costs nothing).
+const RUN_RESERVE: usize = 1 << 20;
+
 impl Run {
+    /// A run's sample buffer, starting with `first`.
+    fn start(first: &[f32]) -> Vec<f32> {
+        let mut v = Vec::with_capacity(RUN_RESERVE.max(first.len()));
+        v.extend_from_slice(first);
+        v
+    }
+
     fn t_end(&self) -> f64 {
         self.t0 + self.samples.len() as f64 / self.fs
     }
@@ -655,7 +661,7 @@ impl Assembler {
                     s.runs.push(Run {
                         t0,
                         fs,
-                        samples: c.samples.clone(),
+                        samples: Run::start(&c.samples),
                     });
                 }
                 Some(run) => {
@@ -687,14 +693,14 @@ impl Assembler {
                         s.runs.push(Run {
                             t0,
                             fs,
-                            samples: c.samples.clone(),
+                            samples: Run::start(&c.samples),
                         });
                     }
                 }
                 None => s.runs.push(Run {
                     t0,
                     fs,
-                    samples: c.samples.clone(),
+                    samples: Run::start(&c.samples),
                 }),
             }
         }
