@@ -77,6 +77,15 @@ pub struct ReplayOptions {
     pub modes: Option<crate::modes::ModesOptions>,
 }
 
+/// The message of a caught panic.
+fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into())
+}
+
 /// Messages per batch sent to the recorder thread.
 const REC_BATCH: usize = 64;
 
@@ -91,8 +100,8 @@ struct ToRecord {
 
 /// One analysed (passage, sensor).
 struct Analysed {
-    /// The passage without its samples and chainage track (released once analysed, so the
-    /// reader reuses their memory for the passages still to come).
+    /// The passage without its samples (given back to the assembler's pool once analysed, so
+    /// the passages still to come reuse their memory) and without its chainage track (freed).
     passage: Passage,
     samples_used: usize,
     rail: Rail,
@@ -288,15 +297,27 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         let cap = (p.sensor.location == Location::Rail)
                             .then(|| crate::spectra::rail_segment_cap_m(&line.vehicle))
                             .flatten();
-                        let result = analyser
-                            .analyse(
+                        // A bug in the analysis of one passage must not take the others
+                        // with it: the passage is reported as not analysed.
+                        let run = std::panic::AssertUnwindSafe(|| {
+                            analyser.analyse(
                                 &p,
                                 &analysis.spectra,
                                 &analysis.roughness_limit,
                                 circumference,
                                 cap,
                             )
-                            .map_err(|e| e.to_string());
+                        });
+                        let result = match std::panic::catch_unwind(run) {
+                            Ok(r) => r.map_err(|e| e.to_string()),
+                            Err(panic) => {
+                                analyser = Analyser::new();
+                                Err(format!(
+                                    "internal error in the analysis ({}); passage skipped",
+                                    panic_text(&*panic)
+                                ))
+                            }
+                        };
                         if let Err(e) = &result {
                             warnings.push(format!(
                                 "section {} passage {} sensor {}: not analysed: {e}",
@@ -375,9 +396,15 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         }
         drop(rec_tx);
         for w in workers {
-            if let Ok((out, warnings)) = w.join() {
-                analysed.extend(out);
-                analysis_warnings.extend(warnings);
+            match w.join() {
+                Ok((out, warnings)) => {
+                    analysed.extend(out);
+                    analysis_warnings.extend(warnings);
+                }
+                Err(panic) => analysis_warnings.push(format!(
+                    "an analysis worker stopped ({}); the passages it had analysed are missing",
+                    panic_text(&*panic)
+                )),
             }
         }
         if let Some(h) = rec_thread {
@@ -820,20 +847,44 @@ pub fn alert_json(a: &CorrugationAlert) -> serde_json::Value {
 /// The previous run's outputs in the output directory, moved out of the way (a rename) and
 /// deleted on a thread of their own, joined on drop. Overwriting them in place cost a re-run
 /// ≈ 20 ms on its critical path: ext4 frees a truncated file's pages on the spot and flushes a
-/// truncated-and-rewritten file when it is closed. A file that cannot be moved is left to be
-/// overwritten.
+/// truncated-and-rewritten file when it is closed. Only plain files with one link are moved: a
+/// symbolic or hard link is overwritten in place as before (its target must see the new
+/// output), and so is a file that cannot be moved. Leftovers of a run killed between the
+/// rename and the delete (`.NAME.old-PID`) are deleted too. A run that fails after this point
+/// leaves no previous outputs behind (none of its own either, unless it wrote them).
 struct Retired(Option<std::thread::JoinHandle<()>>);
 
 impl Retired {
     fn start(dir: &Path, names: &[&str]) -> Retired {
-        let moved: Vec<PathBuf> = names
+        use std::os::unix::fs::MetadataExt;
+        let mut moved: Vec<PathBuf> = names
             .iter()
             .filter_map(|name| {
                 let old = dir.join(name);
+                let plain = std::fs::symlink_metadata(&old)
+                    .is_ok_and(|m| m.file_type().is_file() && m.nlink() == 1);
                 let to = dir.join(format!(".{name}.old-{}", std::process::id()));
-                (old.is_file() && std::fs::rename(&old, &to).is_ok()).then_some(to)
+                (plain && std::fs::rename(&old, &to).is_ok()).then_some(to)
             })
             .collect();
+        if let Ok(entries) = std::fs::read_dir(dir) {
+            for e in entries.flatten() {
+                let f = e.file_name();
+                let f = f.to_string_lossy();
+                let stale = names.iter().any(|name| {
+                    f.strip_prefix(&format!(".{name}.old-")).is_some_and(|pid| {
+                        !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())
+                    })
+                });
+                if stale
+                    && !moved
+                        .iter()
+                        .any(|m| m.file_name() == Some(e.file_name().as_os_str()))
+                {
+                    moved.push(e.path());
+                }
+            }
+        }
         if moved.is_empty() {
             return Retired(None);
         }

@@ -1310,8 +1310,9 @@ impl Decimator {
             }
             m += span;
         }
-        // The rest one by one: the interior tail directly, the ends truncated.
-        let (head, tail) = (0..m_lo.min(m), m.max(m_lo)..n_dec);
+        // The rest one by one: the interior tail directly, the ends truncated (a signal
+        // shorter than the filter has no interior: every output is a head output).
+        let (head, tail) = (0..m_lo.min(m).min(n_dec), m.max(m_lo)..n_dec);
         for mm in head.chain(tail) {
             let out = &mut y[mm];
             let c = mm * f;
@@ -1663,6 +1664,61 @@ mod tests {
                 worst = worst.max((got as f64 - sum / w).abs());
             }
             assert!(worst < 1e-6, "factor {f} n {n}: {worst}");
+        }
+    }
+
+    /// Regression: a signal shorter than the decimation filter (a sliver between dropouts at
+    /// walking pace) is resampled, not a panic; every output is the truncated, renormalised
+    /// filter (checked against the definition).
+    #[test]
+    fn signals_shorter_than_the_decimation_filter_are_resampled() {
+        for n in 2..80usize {
+            for v in [2.0, 5.0] {
+                let fs = 20480.0;
+                let x: Vec<f32> = (0..n).map(|i| (i as f32 * 0.37).sin()).collect();
+                let t_end = (n - 1) as f64 / fs;
+                let track = [
+                    TrackPoint {
+                        time_s: -0.01,
+                        chainage_m: 10.0 - 0.01 * v,
+                    },
+                    TrackPoint {
+                        time_s: t_end + 0.01,
+                        chainage_m: 10.0 + (t_end + 0.01) * v,
+                    },
+                ];
+                let opts = ResampleOptions {
+                    half_width: 6,
+                    ..Default::default()
+                };
+                match resample_to_distance(&x, 0.0, fs, &track, &opts) {
+                    Ok(d) => assert!(d.values.iter().all(|v| v.is_finite()), "n {n} v {v}"),
+                    Err(DspError::TooShort { .. }) => {}
+                    Err(e) => panic!("n {n} v {v}: {e}"),
+                }
+            }
+        }
+        let dec = Decimator::plan(0.34, 6, 0.9).expect("slow enough");
+        let half = dec.taps.len() / 2;
+        for n in [2usize, 5, half, half + 3, 2 * half] {
+            let x: Vec<f32> = (0..n).map(|i| i as f32 + 1.0).collect();
+            let (mut y, mut phases) = (Vec::new(), Vec::new());
+            dec.apply(&x, &mut y, &mut phases);
+            assert_eq!(y.len(), (n - 1) / dec.factor + 1);
+            for (m, &got) in y.iter().enumerate() {
+                let (mut sum, mut w) = (0.0f64, 0.0f64);
+                for (k, &t) in dec.taps.iter().enumerate() {
+                    let i = (m * dec.factor + k) as isize - half as isize;
+                    if i >= 0 && (i as usize) < n {
+                        sum += t as f64 * x[i as usize] as f64;
+                        w += t as f64;
+                    }
+                }
+                assert!(
+                    (got as f64 - sum / w).abs() < 1e-5 * (sum / w).abs().max(1.0),
+                    "n {n} m {m}"
+                );
+            }
         }
     }
 

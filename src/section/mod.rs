@@ -195,16 +195,25 @@ struct Run {
     samples: Vec<f32>,
 }
 
-/// Samples a new run makes room for at once (51 s at 20.48 kHz): growing a run by doubling
-/// copied it into ever larger, freshly faulted buffers (untouched capacity costs nothing).
+/// Samples a run makes room for when it first grows (51 s at 20.48 kHz): growing a run by
+/// doubling copied it into ever larger, freshly faulted buffers.
 const RUN_RESERVE: usize = 1 << 20;
 
 impl Run {
-    /// A run's sample buffer, starting with `first`.
+    /// A run's sample buffer, starting with `first` (exactly its size: a run may end after
+    /// one chunk, e.g. between dropouts).
     fn start(first: &[f32]) -> Vec<f32> {
-        let mut v = Vec::with_capacity(RUN_RESERVE.max(first.len()));
-        v.extend_from_slice(first);
-        v
+        first.to_vec()
+    }
+
+    /// Appends a chunk; the first growth makes room for [`RUN_RESERVE`] samples at once.
+    fn extend(&mut self, chunk: &[f32]) {
+        let need = self.samples.len() + chunk.len();
+        if need > self.samples.capacity() && self.samples.capacity() < RUN_RESERVE {
+            self.samples
+                .reserve_exact(RUN_RESERVE.max(need) - self.samples.len());
+        }
+        self.samples.extend_from_slice(chunk);
     }
 
     fn t_end(&self) -> f64 {
@@ -670,7 +679,7 @@ impl Assembler {
                     // chunk (a whole chunk length) is a gap, a real clock jump a jump.
                     let tol = (0.5 / fs).max(STAMP_JITTER_FRACTION * c.samples.len() as f64 / fs);
                     if (t0 - expected).abs() <= tol {
-                        run.samples.extend_from_slice(&c.samples);
+                        run.extend(&c.samples);
                     } else if t0 < expected {
                         // Backwards clock jump (or overlap): continue this sensor's time axis.
                         let shift = expected - t0;
@@ -681,7 +690,7 @@ impl Assembler {
                             c.sensor_id, shift
                         ));
                         s.breaks.push((t0, "clock jump in sample stamps".into()));
-                        run.samples.extend_from_slice(&c.samples);
+                        run.extend(&c.samples);
                     } else {
                         let gap = t0 - expected;
                         warns.push(format!(
@@ -1101,14 +1110,21 @@ impl Assembler {
         }
         let consistent = resid.iter().zip(&smooth).all(|(r, s)| (r - s).abs() <= 0.5);
         let step = self.opts.track_step_s;
-        // Sized once: growing a multi-megabyte track by doubling cost more than filling it.
-        let span = fixes[fixes.len() - 1].t - fixes[0].t;
-        let mut out =
-            Vec::with_capacity(((span / step).ceil() as usize).saturating_add(fixes.len() + 1));
+        // Sized once (growing a multi-megabyte track by doubling cost more than filling it):
+        // the points of the fix intervals the loop below keeps, and the last point.
+        let kept = |a: &TrackPoint, b: &TrackPoint| {
+            !(b.t - a.t <= 0.0 || b.t < t_a - step || a.t > t_b + step)
+        };
+        let capacity = fixes
+            .windows(2)
+            .filter(|w| kept(&w[0], &w[1]))
+            .map(|w| (((w[1].t - w[0].t) / step).ceil() as usize).max(1))
+            .fold(1usize, usize::saturating_add);
+        let mut out = Vec::with_capacity(capacity);
         for i in 0..fixes.len() - 1 {
             let (a, b) = (fixes[i], fixes[i + 1]);
             let h = b.t - a.t;
-            if h <= 0.0 || b.t < t_a - step || a.t > t_b + step {
+            if !kept(&a, &b) {
                 continue;
             }
             let n = ((h / step).ceil() as usize).max(1);

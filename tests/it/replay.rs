@@ -191,7 +191,24 @@ fn demo_run_is_judged_right_against_its_hidden_truth() {
     // first) and leaves nothing else behind.
     std::fs::write(out.join("sections.jsonl"), "stale\n").unwrap();
     std::fs::write(out.join("run.mcap"), vec![7u8; 1 << 20]).unwrap();
+    // A leftover of a run killed while deleting its predecessor's outputs goes too; an output
+    // that is a symbolic link stays one, its target rewritten.
+    std::fs::write(out.join(".run.mcap.old-4242"), "leftover").unwrap();
+    let target = tmp.path().join("alerts-target.jsonl");
+    std::fs::write(&target, "stale\n").unwrap();
+    std::fs::remove_file(out.join("alerts.jsonl")).unwrap();
+    std::os::unix::fs::symlink(&target, out.join("alerts.jsonl")).unwrap();
     let o3 = replay(&bag, &line, &out);
+    assert!(out
+        .join("alerts.jsonl")
+        .symlink_metadata()
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_eq!(
+        std::fs::read(&target).unwrap(),
+        std::fs::read(tmp.path().join("out2/alerts.jsonl")).unwrap()
+    );
     assert_eq!(ids(&o3), ids(&o2));
     for f in ["sections.jsonl", "alerts.jsonl", "report.md", "run.mcap"] {
         assert!(
