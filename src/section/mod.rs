@@ -124,12 +124,20 @@ impl SamplePool {
     /// Buffers kept at most (more are freed).
     const KEEP: usize = 16;
 
-    /// Takes back the sample buffers of a consumed passage (its segments are emptied).
+    /// Takes back the sample buffers of a consumed passage (its segments are emptied). A full
+    /// pool keeps the larger buffers (a small one may never fit a passage again).
     pub fn give(&self, passage: &mut Passage) {
         let Ok(mut pool) = self.0.lock() else { return };
         for g in passage.segments.drain(..) {
-            if pool.len() < Self::KEEP && g.samples.capacity() > 0 {
+            if g.samples.capacity() == 0 {
+                continue;
+            }
+            if pool.len() < Self::KEEP {
                 pool.push(g.samples);
+            } else if let Some(i) = (0..pool.len()).min_by_key(|&i| pool[i].capacity()) {
+                if pool[i].capacity() < g.samples.capacity() {
+                    pool[i] = g.samples;
+                }
             }
         }
     }
@@ -1439,6 +1447,56 @@ mod tests {
     /// Constant 10 m/s from chainage 50 m.
     fn steady(t: f64) -> (f64, f64) {
         (50.0 + 10.0 * t, 10.0)
+    }
+
+    /// A full pool keeps the largest buffers it was given, and hands out the smallest that fits.
+    #[test]
+    fn a_full_pool_keeps_the_largest_buffers() {
+        let pool = SamplePool::default();
+        let passage = |caps: &[usize]| Passage {
+            section_idx: 0,
+            passage_idx: 0,
+            sensor: SensorInfo {
+                sensor_id: "s".into(),
+                location: Location::AxleBox,
+                side: Side::Left,
+                axis: 0,
+                wheelset: 1,
+                mount_chainage_m: f64::NAN,
+            },
+            t_start: 0.0,
+            t_end: 1.0,
+            segments: caps
+                .iter()
+                .map(|&c| Segment {
+                    t0: 0.0,
+                    sample_rate_hz: 1.0,
+                    samples: Vec::with_capacity(c),
+                })
+                .collect(),
+            track: Vec::new(),
+            mean_speed_mps: 1.0,
+            decided_log_time_ns: 0,
+            complete: true,
+            issues: Vec::new(),
+        };
+        let small: Vec<usize> = (1..=SamplePool::KEEP).collect();
+        pool.give(&mut passage(&small));
+        pool.give(&mut passage(&[1000, 0, 500]));
+        let mut caps: Vec<usize> = pool
+            .0
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|v| v.capacity())
+            .collect();
+        caps.sort();
+        assert_eq!(caps.len(), SamplePool::KEEP);
+        assert_eq!(&caps[caps.len() - 2..], &[500, 1000]);
+        assert!(!caps.contains(&1) && !caps.contains(&2), "{caps:?}");
+        assert_eq!(pool.take(400).capacity(), 500);
+        assert_eq!(pool.take(400).capacity(), 1000);
+        assert!(pool.take(400).capacity() >= 400);
     }
 
     /// Passages built from buffers handed back to the pool hold exactly their own samples: a
