@@ -287,7 +287,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                     let mut warnings = Vec::new();
                     loop {
                         let next = pass_rx.lock().map(|rx| rx.recv());
-                        let Ok(Ok(p)) = next else { break };
+                        let Ok(Ok(mut p)) = next else { break };
                         let section = &line.sections[p.section_idx];
                         let rail = section.rail_for_side(p.sensor.side);
                         // Wheel-flat combs are looked for on axle-box sensors (the wheel above them).
@@ -326,7 +326,6 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         }
                         // The sample buffers go back to the assembler for the passages to come.
                         let samples_used = p.samples_used();
-                        let mut p = p;
                         pool.give(&mut p);
                         p.track = Vec::new();
                         out.push(Analysed {

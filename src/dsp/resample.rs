@@ -868,6 +868,15 @@ impl Bank {
     /// As [`LerpDot::lerp_dot`] for `D`.
     #[inline(always)]
     unsafe fn eval<D: LerpDot>(&self, x: &[f32], u: f64) -> Option<f32> {
+        let (r0, r1, taps, f) = self.lerp_args(x, u)?;
+        // SAFETY: the caller's guarantee is the one `lerp_dot` needs.
+        Some(unsafe { D::lerp_dot(r0, r1, taps, f) })
+    }
+
+    /// The two rows, the samples and the fraction of the output at `u`; `None` where the row
+    /// would overhang an end of `x`.
+    #[inline(always)]
+    fn lerp_args<'a>(&'a self, x: &'a [f32], u: f64) -> Option<Lerp<'a>> {
         let j0 = floor_pos(u);
         let start = j0.checked_sub(self.left)?;
         let taps = x.get(start..start + self.len)?;
@@ -876,8 +885,7 @@ impl Bank {
         let f = (phase - p as f64) as f32;
         let r0 = &self.rows[p * self.len..(p + 1) * self.len];
         let r1 = &self.rows[(p + 1) * self.len..(p + 2) * self.len];
-        // SAFETY: the caller's guarantee is the one `lerp_dot` needs.
-        Some(unsafe { D::lerp_dot(r0, r1, taps, f) })
+        Some((r0, r1, taps, f))
     }
 
     /// [`eval`](Self::eval) at eight positions at once (the same values, bit for bit); `None`
@@ -889,15 +897,7 @@ impl Bank {
     unsafe fn eval8<D: LerpDot>(&self, x: &[f32], us: &[f64; 8]) -> Option<[f32; 8]> {
         let mut args: [Lerp<'_>; 8] = [(&[], &[], &[], 0.0); 8];
         for (arg, &u) in args.iter_mut().zip(us) {
-            let j0 = floor_pos(u);
-            let start = j0.checked_sub(self.left)?;
-            let taps = x.get(start..start + self.len)?;
-            let phase = (u - j0 as f64) * BANK_PHASES as f64;
-            let p = floor_pos(phase).min(BANK_PHASES - 1);
-            let f = (phase - p as f64) as f32;
-            let r0 = &self.rows[p * self.len..(p + 1) * self.len];
-            let r1 = &self.rows[(p + 1) * self.len..(p + 2) * self.len];
-            *arg = (r0, r1, taps, f);
+            *arg = self.lerp_args(x, u)?;
         }
         // SAFETY: the caller's guarantee is the one `lerp_dot8` needs.
         Some(unsafe { D::lerp_dot8(&args) })

@@ -208,12 +208,6 @@ struct Run {
 const RUN_RESERVE: usize = 1 << 20;
 
 impl Run {
-    /// A run's sample buffer, starting with `first` (exactly its size: a run may end after
-    /// one chunk, e.g. between dropouts).
-    fn start(first: &[f32]) -> Vec<f32> {
-        first.to_vec()
-    }
-
     /// Appends a chunk; the first growth makes room for [`RUN_RESERVE`] samples at once.
     fn extend(&mut self, chunk: &[f32]) {
         let need = self.samples.len() + chunk.len();
@@ -678,7 +672,7 @@ impl Assembler {
                     s.runs.push(Run {
                         t0,
                         fs,
-                        samples: Run::start(&c.samples),
+                        samples: c.samples.clone(),
                     });
                 }
                 Some(run) => {
@@ -710,14 +704,14 @@ impl Assembler {
                         s.runs.push(Run {
                             t0,
                             fs,
-                            samples: Run::start(&c.samples),
+                            samples: c.samples.clone(),
                         });
                     }
                 }
                 None => s.runs.push(Run {
                     t0,
                     fs,
-                    samples: Run::start(&c.samples),
+                    samples: c.samples.clone(),
                 }),
             }
         }
@@ -1385,10 +1379,28 @@ mod tests {
         pos_hz: f64,
         chunk_s: f64,
         n_chunks: usize,
-        mut chunks: impl FnMut(usize, f64) -> Vec<AccelChunk>,
+        chunks: impl FnMut(usize, f64) -> Vec<AccelChunk>,
     ) -> (Vec<Passage>, Vec<String>) {
         let mut a = Assembler::new(line(), AssemblerOptions::default());
         let mut out = Vec::new();
+        feed_each(&mut a, lead, skip, pos_hz, chunk_s, n_chunks, chunks, |p| {
+            out.push(p)
+        });
+        (out, a.take_warnings())
+    }
+
+    /// [`feed`] into the assembler `a`, each passage to `on_passage` as soon as it is built.
+    #[allow(clippy::too_many_arguments)]
+    fn feed_each(
+        a: &mut Assembler,
+        lead: impl Fn(f64) -> (f64, f64),
+        skip: impl Fn(f64) -> bool,
+        pos_hz: f64,
+        chunk_s: f64,
+        n_chunks: usize,
+        mut chunks: impl FnMut(usize, f64) -> Vec<AccelChunk>,
+        mut on_passage: impl FnMut(Passage),
+    ) {
         let mut k_pos = 0usize;
         for ch in 0..n_chunks {
             let t0 = ch as f64 * chunk_s;
@@ -1406,14 +1418,32 @@ mod tests {
                     chainage_m: x,
                     speed_mps: v,
                 };
-                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
+                a.push_position((t * 1e9) as u64 + 1_000_000_000, &p)
+                    .into_iter()
+                    .for_each(&mut on_passage);
             }
             for c in chunks(ch, t0) {
-                out.extend(a.push_accel((t1 * 1e9) as u64 + 1_000_000_000, &c));
+                a.push_accel((t1 * 1e9) as u64 + 1_000_000_000, &c)
+                    .into_iter()
+                    .for_each(&mut on_passage);
             }
         }
-        out.extend(a.finish());
-        (out, a.take_warnings())
+        a.finish().into_iter().for_each(&mut on_passage);
+    }
+
+    /// A shuttle at `v` m/s over A (100–200 m) and B (200–300 m): forward from 50 m to 350 m,
+    /// back, forward again (legs of 300 m).
+    fn shuttle(v: f64) -> impl Fn(f64) -> (f64, f64) {
+        move |t| {
+            let leg = 300.0 / v;
+            let k = (t / leg).floor();
+            let s = t - k * leg;
+            if (k as i64) % 2 == 0 {
+                (50.0 + v * s, v)
+            } else {
+                (350.0 - v * s, v)
+            }
+        }
     }
 
     /// A chunk of sensor `ab1L` (axle box, wheelset 1, left) stamped at `t_stamp`.
@@ -1504,24 +1534,13 @@ mod tests {
     /// passage checked against the numbering and given back before the next is built.
     #[test]
     fn recycled_sample_buffers_hold_exactly_their_passage() {
-        let v = 20.0;
-        let leg = 300.0 / v;
-        let lead = |t: f64| -> (f64, f64) {
-            let k = (t / leg).floor();
-            let s = t - k * leg;
-            if (k as i64) % 2 == 0 {
-                (50.0 + v * s, v)
-            } else {
-                (350.0 - v * s, v)
-            }
-        };
         let mut a = Assembler::new(line(), AssemblerOptions::default());
         let pool = a.sample_pool();
         let (fs, chunk) = (1000.0, 100usize);
         let mut seen = 0;
         let mut reused = 0;
         let mut given: Vec<*const f32> = Vec::new();
-        let mut check = |mut p: Passage| {
+        let check = |mut p: Passage| {
             assert!(p.complete, "{:?}", p.issues);
             assert_eq!(p.segments.len(), 1);
             let g = &p.segments[0];
@@ -1537,32 +1556,20 @@ mod tests {
             pool.give(&mut p);
             assert!(p.segments.is_empty());
         };
-        let n_chunks = (45.0 * fs) as usize / chunk;
-        for ch in 0..n_chunks {
-            let t0 = (ch * chunk) as f64 / fs;
-            let t1 = t0 + chunk as f64 / fs;
-            // Fixes at 50 Hz (five per chunk) up to the chunk's end, then the chunk.
-            for k in 5 * ch + usize::from(ch > 0)..=5 * ch + 5 {
-                let t = k as f64 / 50.0;
-                let (x, sp) = lead(t);
-                let fix = TrackPosition {
-                    header: stamp(t),
-                    line_id: "t".into(),
-                    chainage_m: x,
-                    speed_mps: sp,
-                };
-                for p in a.push_position((t * 1e9) as u64 + 1_000_000_000, &fix) {
-                    check(p);
-                }
-            }
-            let samples: Vec<f32> = (0..chunk).map(|j| (ch * chunk + j) as f32).collect();
-            for p in a.push_accel((t1 * 1e9) as u64 + 1_000_000_000, &ab1l(t0, 0, fs, samples)) {
-                check(p);
-            }
-        }
-        for p in a.finish() {
-            check(p);
-        }
+        // Fixes at 50 Hz, chunks of 0.1 s, 45 s.
+        feed_each(
+            &mut a,
+            shuttle(20.0),
+            |_| false,
+            50.0,
+            0.1,
+            450,
+            |ch, t0| {
+                let samples: Vec<f32> = (0..chunk).map(|j| (ch * chunk + j) as f32).collect();
+                vec![ab1l(t0, 0, fs, samples)]
+            },
+            check,
+        );
         assert_eq!(seen, 6);
         assert!(reused >= 4, "only {reused} of 6 passages reused a buffer");
     }
@@ -1576,17 +1583,7 @@ mod tests {
     #[test]
     fn shuttle_passages_start_and_end_at_their_boundary_crossings() {
         let v = 20.05;
-        let lead = |t: f64| -> (f64, f64) {
-            let leg = 300.0 / v;
-            let k = (t / leg).floor();
-            let s = t - k * leg;
-            if (k as i64) % 2 == 0 {
-                (50.0 + v * s, v)
-            } else {
-                (350.0 - v * s, v)
-            }
-        };
-        let (ps, _) = drive(lead, 45.0, 50.0, |_| false);
+        let (ps, _) = drive(shuttle(v), 45.0, 50.0, |_| false);
         let got: Vec<(usize, u32, f64, f64)> = ps
             .iter()
             .map(|p| (p.section_idx, p.passage_idx, p.t_start, p.t_end))
