@@ -210,46 +210,27 @@ pub fn resample_to_distance<T: Sample>(
     // Relative bandwidth of the kernel at every grid point (local output rate / input rate),
     // computed where it is used (a buffer of it cost as much as computing it twice).
     let times = &times[..];
-    let dt_local = |i: usize| {
-        if i == 0 {
-            times[1] - times[0]
-        } else if i + 1 == n_out {
-            times[i] - times[i - 1]
-        } else {
-            0.5 * (times[i + 1] - times[i - 1])
-        }
-    };
-    let ratio_of = |dt: f64| {
-        if dt > 0.0 {
-            (1.0 / (sample_rate_hz * dt)).clamp(MIN_BANDWIDTH_RATIO, 1.0)
-        } else {
-            1.0
-        }
+    let mut grid = GridPoints {
+        times,
+        t0_s,
+        rate: sample_rate_hz,
+        sample_rate_hz,
+        factor: 1.0,
     };
     // The largest ratio is that of the shortest step (the ratio falls with the step; a step
     // ≤ 0 has ratio 1, the largest possible).
-    let dt_min = (0..n_out).map(dt_local).fold(f64::INFINITY, f64::min);
-    let ratio_max = ratio_of(dt_min);
+    let dt_min = (0..n_out).map(|i| grid.dt(i)).fold(f64::INFINITY, f64::min);
+    let ratio_max = grid.ratio_of(dt_min);
     let kernel = Kernel::cached(opts.half_width, opts.cutoff);
     let mut values = Vec::with_capacity(n_out);
     match Decimator::plan(ratio_max, opts.half_width, opts.cutoff) {
         Some(dec) => {
             dec.apply(samples, decimated, phases);
-            let m = dec.factor as f64;
-            let rate = sample_rate_hz / m;
-            let scaled = (0..n_out).map(|i| {
-                (
-                    (times[i] - t0_s) * rate,
-                    (ratio_of(dt_local(i)) * m).min(1.0),
-                )
-            });
-            interpolate(&kernel, decimated, scaled, &mut values);
+            grid.factor = dec.factor as f64;
+            grid.rate = sample_rate_hz / grid.factor;
+            interpolate(&kernel, decimated, &grid, &mut values);
         }
-        None => {
-            let scaled =
-                (0..n_out).map(|i| ((times[i] - t0_s) * sample_rate_hz, ratio_of(dt_local(i))));
-            interpolate(&kernel, samples, scaled, &mut values);
-        }
+        None => interpolate(&kernel, samples, &grid, &mut values),
     }
     SCRATCH.with(|c| *c.borrow_mut() = scratch);
     Ok(DistanceSignal {
@@ -257,6 +238,78 @@ pub fn resample_to_distance<T: Sample>(
         dx_m: dx,
         values,
     })
+}
+
+/// The grid points as the kernel sees them: point i's fractional index into the (possibly
+/// decimated) signal, (t_i − t0)·rate, and its bandwidth ratio, the local output rate
+/// 1/Δt_i over the input rate fs (clamped to [`MIN_BANDWIDTH_RATIO`], 1], ratio 1 for a step
+/// ≤ 0), times the decimation factor and at most 1. Δt_i is the central difference of the
+/// grid times (one-sided at the ends).
+struct GridPoints<'a> {
+    times: &'a [f64],
+    t0_s: f64,
+    /// Sample rate of the signal the kernel runs on (fs / factor).
+    rate: f64,
+    /// Input sample rate fs.
+    sample_rate_hz: f64,
+    /// Decimation factor applied before the kernel (1 for none).
+    factor: f64,
+}
+
+impl GridPoints<'_> {
+    fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    #[inline(always)]
+    fn dt(&self, i: usize) -> f64 {
+        let t = self.times;
+        if i == 0 {
+            t[1] - t[0]
+        } else if i + 1 == t.len() {
+            t[i] - t[i - 1]
+        } else {
+            0.5 * (t[i + 1] - t[i - 1])
+        }
+    }
+
+    #[inline(always)]
+    fn ratio_of(&self, dt: f64) -> f64 {
+        if dt > 0.0 {
+            (1.0 / (self.sample_rate_hz * dt)).clamp(MIN_BANDWIDTH_RATIO, 1.0)
+        } else {
+            1.0
+        }
+    }
+
+    /// (fractional sample index, bandwidth ratio) of point i.
+    #[inline(always)]
+    fn at(&self, i: usize) -> (f64, f64) {
+        (
+            (self.times[i] - self.t0_s) * self.rate,
+            (self.ratio_of(self.dt(i)) * self.factor).min(1.0),
+        )
+    }
+
+    /// [`at`](Self::at) for the eight interior points i … i + 7 (1 ≤ i, i + 8 < len), the
+    /// same values, in straight-line code the compiler vectorises.
+    #[inline(always)]
+    fn block8(&self, i: usize) -> ([f64; 8], [f64; 8]) {
+        let t: &[f64; 10] = self.times[i - 1..i + 9].try_into().expect("10 grid times");
+        let mut us = [0.0; 8];
+        let mut rs = [0.0; 8];
+        for k in 0..8 {
+            us[k] = (t[k + 1] - self.t0_s) * self.rate;
+            let dt = 0.5 * (t[k + 2] - t[k]);
+            let r = if dt > 0.0 {
+                (1.0 / (self.sample_rate_hz * dt)).clamp(MIN_BANDWIDTH_RATIO, 1.0)
+            } else {
+                1.0
+            };
+            rs[k] = (r * self.factor).min(1.0);
+        }
+        (us, rs)
+    }
 }
 
 /// Empties `v` and makes room for `n` elements: a buffer too small is replaced, not grown (its
@@ -895,13 +948,44 @@ impl Bank {
     /// As [`LerpDot::lerp_dot`] for `D`.
     #[inline(always)]
     unsafe fn eval8<D: LerpDot>(&self, x: &[f32], us: &[f64; 8]) -> Option<[f32; 8]> {
-        let mut args: [Lerp<'_>; 8] = [(&[], &[], &[], 0.0); 8];
-        for (arg, &u) in args.iter_mut().zip(us) {
-            *arg = self.lerp_args(x, u)?;
-        }
-        // SAFETY: the caller's guarantee is the one `lerp_dot8` needs.
-        Some(unsafe { D::lerp_dot8(&args) })
+        // SAFETY: the caller's guarantee is the one `args8` needs.
+        let args = unsafe { D::args8(self, x.len(), us) }?;
+        // SAFETY: the caller's guarantee is the one `lerp_dot8` needs; `args` was checked
+        // against this bank and `x` by `args8`.
+        Some(unsafe { D::lerp_dot8(self, x, &args) })
     }
+
+    /// [`lerp_args`](Self::lerp_args) of eight positions as offsets: the same rows, samples
+    /// and fractions, `None` if any row would overhang an end of a signal of `x_len` samples.
+    #[inline(always)]
+    fn args8_portable(&self, x_len: usize, us: &[f64; 8]) -> Option<Args8> {
+        let mut a = Args8 {
+            rows: [0; 8],
+            starts: [0; 8],
+            f: [0.0; 8],
+        };
+        for (k, &u) in us.iter().enumerate() {
+            let j0 = floor_pos(u);
+            let start = j0.checked_sub(self.left)?;
+            if start.checked_add(self.len)? > x_len {
+                return None;
+            }
+            let phase = (u - j0 as f64) * BANK_PHASES as f64;
+            let p = floor_pos(phase).min(BANK_PHASES - 1);
+            a.rows[k] = p * self.len;
+            a.starts[k] = start;
+            a.f[k] = (phase - p as f64) as f32;
+        }
+        Some(a)
+    }
+}
+
+/// Eight outputs' first row offsets in [`Bank::rows`] (the second row follows it), first
+/// sample indices and fractions; every row and sample range checked to lie inside.
+struct Args8 {
+    rows: [usize; 8],
+    starts: [usize; 8],
+    f: [f32; 8],
 }
 
 /// The arguments of one [`LerpDot::lerp_dot`]: rows a and b, the samples, the fraction.
@@ -913,15 +997,33 @@ trait LerpDot {
     /// The processor has the features the implementation needs ([`Avx2Dot`]: AVX2 and FMA).
     unsafe fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32;
 
-    /// Eight [`lerp_dot`](Self::lerp_dot)s, each rounded exactly as one alone.
+    /// [`Bank::args8_portable`].
     ///
     /// # Safety
     /// As [`lerp_dot`](Self::lerp_dot).
     #[inline(always)]
-    unsafe fn lerp_dot8(args: &[Lerp<'_>; 8]) -> [f32; 8] {
+    unsafe fn args8(bank: &Bank, x_len: usize, us: &[f64; 8]) -> Option<Args8> {
+        bank.args8_portable(x_len, us)
+    }
+
+    /// Eight [`lerp_dot`](Self::lerp_dot)s of `bank` over `x`, each rounded exactly as one
+    /// alone.
+    ///
+    /// # Safety
+    /// As [`lerp_dot`](Self::lerp_dot), and `args` from [`args8`](Self::args8) of this bank
+    /// and a signal of `x.len()` samples.
+    #[inline(always)]
+    unsafe fn lerp_dot8(bank: &Bank, x: &[f32], args: &Args8) -> [f32; 8] {
+        let n = bank.len;
         // SAFETY: the caller's guarantee is the one `lerp_dot` needs.
         std::array::from_fn(|k| unsafe {
-            Self::lerp_dot(args[k].0, args[k].1, args[k].2, args[k].3)
+            let (r, s) = (args.rows[k], args.starts[k]);
+            Self::lerp_dot(
+                &bank.rows[r..r + n],
+                &bank.rows[r + n..r + 2 * n],
+                &x[s..s + n],
+                args.f[k],
+            )
         })
     }
 }
@@ -965,34 +1067,93 @@ impl LerpDot for Avx2Dot {
         }
     }
 
+    /// [`Bank::args8_portable`] four positions per instruction: the same truncations,
+    /// differences and products (no fused operations), so the same values; positions outside
+    /// [0, 2³¹) go the portable way.
+    #[inline(always)]
+    unsafe fn args8(bank: &Bank, x_len: usize, us: &[f64; 8]) -> Option<Args8> {
+        use std::arch::x86_64::*;
+        // SAFETY: the caller guarantees AVX2 and FMA; the loads and stores are of 4 f64, 4
+        // i32 and 4 f32 within arrays of 8.
+        unsafe {
+            let lo = _mm256_loadu_pd(us.as_ptr());
+            let hi = _mm256_loadu_pd(us.as_ptr().add(4));
+            let limit = _mm256_set1_pd(2147483647.0);
+            let zero = _mm256_setzero_pd();
+            // All in [0, 2³¹ − 1] (false for NaN): truncation to i32 is then `as usize`.
+            let inside = _mm256_and_pd(
+                _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(lo, zero),
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(lo, limit),
+                ),
+                _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(hi, zero),
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(hi, limit),
+                ),
+            );
+            if _mm256_movemask_pd(inside) != 0xF {
+                return bank.args8_portable(x_len, us);
+            }
+            let phases = _mm256_set1_pd(BANK_PHASES as f64);
+            let last = _mm_set1_epi32((BANK_PHASES - 1) as i32);
+            let mut j0 = [0i32; 8];
+            let mut p = [0i32; 8];
+            let mut f = [0.0f32; 8];
+            for (h, u) in [lo, hi].into_iter().enumerate() {
+                let j = _mm256_cvttpd_epi32(u);
+                let phase = _mm256_mul_pd(_mm256_sub_pd(u, _mm256_cvtepi32_pd(j)), phases);
+                let pk = _mm_min_epi32(_mm256_cvttpd_epi32(phase), last);
+                let fk = _mm256_cvtpd_ps(_mm256_sub_pd(phase, _mm256_cvtepi32_pd(pk)));
+                _mm_storeu_si128(j0.as_mut_ptr().add(4 * h).cast(), j);
+                _mm_storeu_si128(p.as_mut_ptr().add(4 * h).cast(), pk);
+                _mm_storeu_ps(f.as_mut_ptr().add(4 * h), fk);
+            }
+            let mut a = Args8 {
+                rows: [0; 8],
+                starts: [0; 8],
+                f,
+            };
+            for k in 0..8 {
+                // Non-negative (checked above).
+                let start = (j0[k] as usize).checked_sub(bank.left)?;
+                if start + bank.len > x_len {
+                    return None;
+                }
+                a.starts[k] = start;
+                a.rows[k] = p[k] as usize * bank.len;
+            }
+            Some(a)
+        }
+    }
+
     /// The eight lane vectors as in `lerp_dot`, then one transposed reduction that adds, for
     /// every output, the same pairs in the same order as `lerp_dot`'s horizontal sum
     /// ((l₀+l₄ + l₂+l₆) + (l₁+l₅ + l₃+l₇)), so each value is bit-identical to `lerp_dot`'s;
     /// the eight independent chains and the shared reduction are what make it faster.
     #[inline(always)]
-    unsafe fn lerp_dot8(args: &[Lerp<'_>; 8]) -> [f32; 8] {
+    unsafe fn lerp_dot8(bank: &Bank, x: &[f32], args: &Args8) -> [f32; 8] {
         use std::arch::x86_64::*;
-        let n = args[0].0.len();
-        assert!(
-            n % 8 == 0
-                && args
-                    .iter()
-                    .all(|(a, b, x, _)| a.len() == n && b.len() == n && x.len() == n)
-        );
-        // SAFETY: as in `lerp_dot` (features guaranteed by the caller; every load reads 8
-        // floats at i < n, n a multiple of 8 and every slice of length n, asserted above).
+        let n = bank.len;
+        debug_assert!(n % 8 == 0);
+        // SAFETY: as in `lerp_dot` (features guaranteed by the caller); every row offset r
+        // and start s come from `args8` of this bank and this signal, so r + 2n ≤ rows.len()
+        // (r ≤ (BANK_PHASES − 1)·n) and s + n ≤ x.len(); every load reads 8 floats at i < n,
+        // n a multiple of 8.
         unsafe {
             let mut v = [_mm256_setzero_ps(); 8];
-            for (vk, &(a, b, x, f)) in v.iter_mut().zip(args) {
+            for (k, vk) in v.iter_mut().enumerate() {
+                let a = bank.rows.as_ptr().add(args.rows[k]);
+                let b = a.add(n);
+                let xs = x.as_ptr().add(args.starts[k]);
                 let (mut sa, mut sb) = (_mm256_setzero_ps(), _mm256_setzero_ps());
                 let mut i = 0;
                 while i < n {
-                    let xv = _mm256_loadu_ps(x.as_ptr().add(i));
-                    sa = _mm256_fmadd_ps(_mm256_loadu_ps(a.as_ptr().add(i)), xv, sa);
-                    sb = _mm256_fmadd_ps(_mm256_loadu_ps(b.as_ptr().add(i)), xv, sb);
+                    let xv = _mm256_loadu_ps(xs.add(i));
+                    sa = _mm256_fmadd_ps(_mm256_loadu_ps(a.add(i)), xv, sa);
+                    sb = _mm256_fmadd_ps(_mm256_loadu_ps(b.add(i)), xv, sb);
                     i += 8;
                 }
-                *vk = _mm256_fmadd_ps(_mm256_set1_ps(f), _mm256_sub_ps(sb, sa), sa);
+                *vk = _mm256_fmadd_ps(_mm256_set1_ps(args.f[k]), _mm256_sub_ps(sb, sa), sa);
             }
             // q_k = low half + high half of v_k, outputs k and k + 4 side by side.
             let half = |lo: __m256, hi: __m256| {
@@ -1052,12 +1213,7 @@ fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32 {
 ///
 /// On x86-64 processors with AVX2 and FMA (detected at run time) the same code is compiled for
 /// those instructions: the bank's dot products then take 8 taps per instruction.
-fn interpolate(
-    kernel: &Kernel,
-    x: &[f32],
-    points: impl Iterator<Item = (f64, f64)>,
-    out: &mut Vec<f32>,
-) {
+fn interpolate(kernel: &Kernel, x: &[f32], points: &GridPoints<'_>, out: &mut Vec<f32>) {
     #[cfg(target_arch = "x86_64")]
     if super::avx2_fma() {
         // SAFETY: the processor supports the features the function is compiled for (checked
@@ -1070,23 +1226,13 @@ fn interpolate(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn interpolate_avx2(
-    kernel: &Kernel,
-    x: &[f32],
-    points: impl Iterator<Item = (f64, f64)>,
-    out: &mut Vec<f32>,
-) {
+fn interpolate_avx2(kernel: &Kernel, x: &[f32], points: &GridPoints<'_>, out: &mut Vec<f32>) {
     // SAFETY: this function runs only where the processor has AVX2 and FMA (it is compiled
     // for them and called after the check in `interpolate`).
     unsafe { interpolate_with::<Avx2Dot>(kernel, x, points, out) };
 }
 
-fn interpolate_portable(
-    kernel: &Kernel,
-    x: &[f32],
-    points: impl Iterator<Item = (f64, f64)>,
-    out: &mut Vec<f32>,
-) {
+fn interpolate_portable(kernel: &Kernel, x: &[f32], points: &GridPoints<'_>, out: &mut Vec<f32>) {
     // SAFETY: `PortableDot` needs no processor feature.
     unsafe { interpolate_with::<PortableDot>(kernel, x, points, out) };
 }
@@ -1097,43 +1243,80 @@ fn interpolate_portable(
 unsafe fn interpolate_with<D: LerpDot>(
     kernel: &Kernel,
     x: &[f32],
-    points: impl Iterator<Item = (f64, f64)>,
+    points: &GridPoints<'_>,
     out: &mut Vec<f32>,
 ) {
-    // The grid cell [lo, hi) of the current bank, so the logarithm is taken only on a change.
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut bank: Option<std::rc::Rc<Bank>> = None;
-    let mut points = points;
-    let mut block = [(0.0f64, 0.0f64); 8];
-    loop {
-        let mut n = 0;
-        for (slot, p) in block.iter_mut().zip(points.by_ref()) {
-            *slot = p;
-            n += 1;
+    let mut cur = BankCursor {
+        lo: f64::INFINITY,
+        hi: f64::NEG_INFINITY,
+        bank: None,
+    };
+    let n = points.len();
+    let mut i = 0;
+    while i < n {
+        if i == 0 || i + 8 >= n {
+            let (u, r) = points.at(i);
+            // SAFETY: the caller's guarantee is the one `one` needs.
+            unsafe { cur.one::<D>(kernel, x, u, r, out) };
+            i += 1;
+            continue;
         }
-        if n == 0 {
-            break;
-        }
+        let (us, rs) = points.block8(i);
+        i += 8;
         // Eight interior points of the current bank at once (the usual case), else one by one.
-        if n == 8 && block.iter().all(|&(_, r)| r >= lo && r < hi) {
-            let us = block.map(|(u, _)| u);
+        if rs.iter().all(|&r| r >= cur.lo && r < cur.hi) {
             // SAFETY: the caller's guarantee is the one `eval8` needs.
-            if let Some(v) = bank.as_ref().and_then(|b| unsafe { b.eval8::<D>(x, &us) }) {
+            if let Some(v) = cur
+                .bank
+                .as_ref()
+                .and_then(|b| unsafe { b.eval8::<D>(x, &us) })
+            {
                 out.extend_from_slice(&v);
                 continue;
             }
         }
-        for &(u, ratio) in &block[..n] {
-            if !(ratio >= lo && ratio < hi) {
-                let q = (ratio.log2() * BANK_RATIOS_PER_OCTAVE).floor() as i64;
-                lo = (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
-                hi = ((q + 1) as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
-                bank = Bank::cached(kernel, q);
-            }
-            // SAFETY: the caller's guarantee is the one `eval` needs.
-            let v = bank.as_ref().and_then(|b| unsafe { b.eval::<D>(x, u) });
-            out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio) as f32));
+        for (&u, &r) in us.iter().zip(&rs) {
+            // SAFETY: as above.
+            unsafe { cur.one::<D>(kernel, x, u, r, out) };
         }
+    }
+}
+
+/// The bank in use and its cell [lo, hi) of the ratio grid, so the logarithm is taken only
+/// when the ratio leaves the cell.
+struct BankCursor {
+    lo: f64,
+    hi: f64,
+    bank: Option<std::rc::Rc<Bank>>,
+}
+
+impl BankCursor {
+    /// One output: through the bank of `ratio`'s cell in the interior, else through
+    /// [`Kernel::eval`] at the exact ratio.
+    ///
+    /// # Safety
+    /// As [`LerpDot::lerp_dot`] for `D`.
+    #[inline(always)]
+    unsafe fn one<D: LerpDot>(
+        &mut self,
+        kernel: &Kernel,
+        x: &[f32],
+        u: f64,
+        ratio: f64,
+        out: &mut Vec<f32>,
+    ) {
+        if !(ratio >= self.lo && ratio < self.hi) {
+            let q = (ratio.log2() * BANK_RATIOS_PER_OCTAVE).floor() as i64;
+            self.lo = (q as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+            self.hi = ((q + 1) as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
+            self.bank = Bank::cached(kernel, q);
+        }
+        // SAFETY: the caller's guarantee is the one `eval` needs.
+        let v = self
+            .bank
+            .as_ref()
+            .and_then(|b| unsafe { b.eval::<D>(x, u) });
+        out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio) as f32));
     }
 }
 
