@@ -219,7 +219,7 @@ pub fn resample_to_distance<T: Sample>(
     };
     // The largest ratio is that of the shortest step (the ratio falls with the step; a step
     // ≤ 0 has ratio 1, the largest possible).
-    let dt_min = (0..n_out).map(|i| grid.dt(i)).fold(f64::INFINITY, f64::min);
+    let dt_min = grid.dt_min();
     let ratio_max = grid.ratio_of(dt_min);
     let kernel = Kernel::cached(opts.half_width, opts.cutoff);
     let mut values = Vec::with_capacity(n_out);
@@ -271,6 +271,33 @@ impl GridPoints<'_> {
         } else {
             0.5 * (t[i + 1] - t[i - 1])
         }
+    }
+
+    /// The least [`dt`](Self::dt) (the same value as folding `f64::min` over them; four
+    /// independent minima so the loop vectorises).
+    fn dt_min(&self) -> f64 {
+        let t = self.times;
+        let n = t.len();
+        let mut lanes = [f64::INFINITY; 4];
+        let (ahead, behind) = (&t[2..], &t[..n - 2]);
+        let mut a4 = ahead.chunks_exact(4);
+        let mut b4 = behind.chunks_exact(4);
+        for (a, b) in (&mut a4).zip(&mut b4) {
+            for k in 0..4 {
+                let d = 0.5 * (a[k] - b[k]);
+                lanes[k] = if d < lanes[k] { d } else { lanes[k] };
+            }
+        }
+        let rest = a4
+            .remainder()
+            .iter()
+            .zip(b4.remainder())
+            .map(|(a, b)| 0.5 * (a - b));
+        [self.dt(0), self.dt(n - 1)]
+            .into_iter()
+            .chain(lanes)
+            .chain(rest)
+            .fold(f64::INFINITY, f64::min)
     }
 
     #[inline(always)]
