@@ -987,10 +987,7 @@ impl Assembler {
             let mut start = i0;
             while start < i1 {
                 // The next non-finite sample (or the end) closes the segment.
-                let i = run.samples[start..i1]
-                    .iter()
-                    .position(|v| !v.is_finite())
-                    .map_or(i1, |p| start + p);
+                let i = first_non_finite(&run.samples[start..i1]).map_or(i1, |p| start + p);
                 if i > start {
                     let mut samples = self.pool.take(i - start);
                     samples.extend_from_slice(&run.samples[start..i]);
@@ -1220,6 +1217,25 @@ impl Assembler {
     }
 }
 
+/// Index of the first NaN or infinite value in `x`: blocks of 64 checked without branches
+/// (vectorised), the position looked for only in the block that has one.
+fn first_non_finite(x: &[f32]) -> Option<usize> {
+    const BLOCK: usize = 64;
+    const EXPONENT: u32 = 0x7f80_0000;
+    for (b, block) in x.chunks(BLOCK).enumerate() {
+        // A value is NaN or infinite exactly when its exponent bits are all ones, the
+        // largest the mask can give (an integer maximum vectorises; a float sum would not).
+        let top = block.iter().map(|v| v.to_bits() & EXPONENT).max();
+        if top == Some(EXPONENT) {
+            return block
+                .iter()
+                .position(|v| !v.is_finite())
+                .map(|p| b * BLOCK + p);
+        }
+    }
+    None
+}
+
 /// Key of one accelerometer stream: (sensor_id, axis).
 fn sensor_key(sensor_id: &str, axis: u8) -> String {
     format!("{}{axis}", sensor_key_prefix(sensor_id))
@@ -1243,6 +1259,35 @@ fn axis_name(axis: u8) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The blocked scan finds what a plain left-to-right scan finds: NaN, ±∞ or nothing,
+    /// at every position within and across blocks, on signals of every length up to 200.
+    #[test]
+    fn first_non_finite_is_the_plain_scan() {
+        let plain = |x: &[f32]| x.iter().position(|v| !v.is_finite());
+        for n in 0..200usize {
+            let base: Vec<f32> = (0..n)
+                .map(|i| ((i * 37 % 101) as f32 - 50.0) * 1e3)
+                .collect();
+            assert_eq!(first_non_finite(&base), None, "n {n}");
+            for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                for at in (0..n).step_by(7).chain(n.checked_sub(1)) {
+                    let mut x = base.clone();
+                    x[at] = bad;
+                    if at + 70 < n {
+                        x[at + 70] = f32::NAN;
+                    }
+                    assert_eq!(first_non_finite(&x), plain(&x), "n {n} at {at} {bad}");
+                    assert_eq!(first_non_finite(&x), Some(at));
+                }
+            }
+        }
+        // The largest finite values are finite.
+        assert_eq!(
+            first_non_finite(&[f32::MAX, f32::MIN, f32::MIN_POSITIVE]),
+            None
+        );
+    }
     use crate::config::{Libraries, Rail};
     use crate::msg::{Header, Time};
 
