@@ -2,7 +2,8 @@
 //!
 //! The top-level record framing (opcode, 64-bit length, body) is walked here, so every place is
 //! known by its byte offset and a damaged record whose length is intact can be skipped. Each
-//! chunk record is handed whole to the crate's sans-io [`LinearReader`] with
+//! chunk record is handed whole to the crate's sans-io [`LinearReader`] (one reader kept from
+//! one clean chunk to the next, a fresh one after a damaged chunk) with
 //! `prevalidate_chunk_crcs` on (chunk CRC validation is off by default in the crate): it
 //! decompresses the chunk, checks the CRC before yielding any record of it, and yields the
 //! records inside. Memory: one chunk (compressed and decompressed) plus the reorder buffer.
@@ -128,6 +129,9 @@ pub(crate) struct McapFile {
     last_delivered: Option<u64>,
     warned_order: bool,
     scratch: Vec<u8>,
+    /// The chunk reader of the last chunk that ended cleanly, reused for the next (its
+    /// buffers then need no fresh, zero-filled memory per chunk).
+    chunk_reader: Option<LinearReader>,
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -185,6 +189,7 @@ impl McapFile {
             last_delivered: None,
             warned_order: false,
             scratch: Vec::new(),
+            chunk_reader: None,
         };
         match read_chunk_index(path, len) {
             Ok(Some(entries)) if !entries.is_empty() => {
@@ -399,12 +404,14 @@ impl McapFile {
 
     fn read_chunk(&mut self, ctx: &mut Ctx, offset: u64, prefix: &[u8; 9], body_len: u64) {
         let total = (PREFIX + body_len) as usize;
-        let mut reader = LinearReader::new_with_options(
-            LinearReaderOptions::default()
-                .with_skip_start_magic(true)
-                .with_skip_end_magic(true)
-                .with_prevalidate_chunk_crcs(true),
-        );
+        let mut reader = self.chunk_reader.take().unwrap_or_else(|| {
+            LinearReader::new_with_options(
+                LinearReaderOptions::default()
+                    .with_skip_start_magic(true)
+                    .with_skip_end_magic(true)
+                    .with_prevalidate_chunk_crcs(true),
+            )
+        });
         let buf = reader.insert(total);
         buf[..PREFIX as usize].copy_from_slice(prefix);
         if let Err(e) = self.file.read_exact(&mut buf[PREFIX as usize..total]) {
@@ -420,18 +427,30 @@ impl McapFile {
         self.note_chunk_found(offset);
         self.raise_release(start.min(self.index_min_from(offset)));
 
+        let mut yielded = false;
         let mut eof_sent = false;
         loop {
             match reader.next_event() {
                 None => break,
-                Some(Ok(LinearReadEvent::ReadRequest(_))) => {
+                Some(Ok(LinearReadEvent::ReadRequest(n))) => {
+                    if yielded && n == PREFIX as usize && !eof_sent {
+                        // The chunk's records were yielded (so its header and data agreed with
+                        // its length) and the reader asks for the next top-level record's
+                        // opcode and length: it is at a record boundary and is kept for the
+                        // next chunk.
+                        self.chunk_reader = Some(reader);
+                        break;
+                    }
                     if eof_sent {
                         break;
                     }
+                    // A chunk that claims more than its record holds: the end of input makes
+                    // the reader say what is wrong (and it is not kept).
                     reader.notify_read(0);
                     eof_sent = true;
                 }
                 Some(Ok(LinearReadEvent::Record { opcode, data })) => {
+                    yielded = true;
                     self.handle_record(ctx, opcode, data, Place::Chunk { offset });
                 }
                 Some(Err(e)) => {

@@ -481,6 +481,37 @@ fn flipped_byte_in_compressed_data_loses_only_that_chunk() {
     ));
 }
 
+/// A chunk header whose sizes disagree with its record (the compressed size larger or smaller
+/// than the data, the uncompressed size larger than what the data holds) loses that chunk
+/// only: the chunk reader, kept from one clean chunk to the next, must not carry the damaged
+/// chunk's state into the following chunks.
+#[test]
+fn chunk_header_sizes_that_disagree_with_the_record_lose_only_that_chunk() {
+    // Chunk header after opcode and length: start, end, uncompressed size (u64 each),
+    // uncompressed CRC (u32), compression string (u32 length + "zstd"), compressed size (u64).
+    let uncompressed_size_at = 9 + 16;
+    let compressed_size_at = 9 + 28 + 4 + 4;
+    for (name, field, delta) in [
+        ("compressed_more.mcap", compressed_size_at, 9i64),
+        ("compressed_less.mcap", compressed_size_at, -9),
+        ("uncompressed_more.mcap", uncompressed_size_at, 9),
+    ] {
+        let (read, _, _) = damaged_chunk(name, |bytes, index| {
+            let at = index.chunk_start_offset as usize + field;
+            let v = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+            bytes[at..at + 8].copy_from_slice(&(v as i64 + delta).to_le_bytes());
+        });
+        assert!(
+            matches!(
+                read.errors[0],
+                IngestError::BadChunk { .. } | IngestError::BadChunkCrc { .. }
+            ),
+            "{name}: {}",
+            read.errors[0]
+        );
+    }
+}
+
 #[test]
 fn bad_zstd_frame_is_reported_and_skipped() {
     let (read, _, _) = damaged_chunk("zstd.mcap", |bytes, index| {
