@@ -1,5 +1,6 @@
 //! Resampling throughput (development benchmark): 60 s of 20.48 kHz noise at a given speed onto
-//! the replay's 1 mm grid with the replay's kernel (half_width 6), ns per output sample.
+//! the replay's 1 mm grid with the replay's kernel (half_width 6) and a track at the replay's
+//! density (2 ms), ns per output sample.
 //! Usage: cargo run --release --example resample_bench [speed_kmh[c] ...] — a trailing `c` runs
 //! at constant speed (as the replay benchmark's bag; the signal is then decimated first).
 use corrmon::dsp::{resample_to_distance, ResampleOptions, TrackPoint};
@@ -30,9 +31,11 @@ fn main() {
     for (v_kmh, constant) in speeds {
         let wave = if constant { 0.0 } else { 0.05 };
         let v = v_kmh / 3.6;
-        let track: Vec<TrackPoint> = (0..=600)
+        // The track at the assembler's density (a point every 2 ms, `track_step_s`), as the
+        // replay hands it to the resampler.
+        let track: Vec<TrackPoint> = (0..=30_000)
             .map(|i| {
-                let t = i as f64 * 0.1;
+                let t = i as f64 * 0.002;
                 // A gentle 5 % speed wave (unless constant) so the bandwidth ratio varies as on a real run.
                 TrackPoint {
                     time_s: t,

@@ -16,7 +16,7 @@
 //!    before it is decimated: this is the anti-alias step (the cost per input sample stays
 //!    ≈ 2·half_width). The kernel, as a function of the offset scaled by the bandwidth ratio,
 //!    is tabulated once (1024 phases per input sample, linear interpolation between phases,
-//!    kept per thread); against direct evaluation of sinc and window the table's error is
+//!    shared by all threads); against direct evaluation of sinc and window the table's error is
 //!    below 2e-6 of the signal rms (unit test `tabulated_kernel_matches_exact_kernel`,
 //!    measured ≤ 5.9e-7 on white noise). From the table, per bandwidth ratio rounded down to
 //!    a grid of 256 per octave (the pass band narrows by at most 0.27 %), a polyphase bank is
@@ -340,11 +340,12 @@ impl GridPoints<'_> {
 }
 
 /// Empties `v` and makes room for `n` elements: a buffer too small is replaced, not grown (its
-/// contents are not needed, and growing copies them into freshly faulted pages).
+/// contents are not needed, and growing copies them into freshly faulted pages), with a
+/// quarter to spare, so that passages of similar lengths do not each fault in a new buffer.
 fn empty_with_capacity<T>(v: &mut Vec<T>, n: usize) {
     v.clear();
     if v.capacity() < n {
-        *v = Vec::with_capacity(n);
+        *v = Vec::with_capacity(n + n / 4);
     }
 }
 
@@ -764,26 +765,24 @@ struct Kernel {
     table: Vec<f64>,
 }
 
-thread_local! {
-    /// Kernels built so far on this thread, by (half_width, cutoff bits): building one costs
-    /// about half_width·KERNEL_PHASES Bessel evaluations, more than resampling a short signal.
-    static KERNELS: std::cell::RefCell<Vec<(usize, u64, std::rc::Rc<Kernel>)>> =
-        const { std::cell::RefCell::new(Vec::new()) };
-}
+/// Kernels built so far, by (half_width, cutoff bits), shared by every thread: building one
+/// costs about half_width·KERNEL_PHASES Bessel evaluations, more than resampling a short signal.
+type KernelCache = std::sync::Mutex<Vec<(usize, u64, std::sync::Arc<Kernel>)>>;
+static KERNELS: KernelCache = std::sync::Mutex::new(Vec::new());
 
 impl Kernel {
     /// The kernel for these options, built on first use and then shared.
-    fn cached(half_width: usize, cutoff: f64) -> std::rc::Rc<Kernel> {
-        KERNELS.with(|cache| {
-            let mut cache = cache.borrow_mut();
-            let key = cutoff.to_bits();
-            if let Some((_, _, k)) = cache.iter().find(|(h, c, _)| *h == half_width && *c == key) {
-                return k.clone();
-            }
-            let k = std::rc::Rc::new(Kernel::new(half_width, cutoff));
-            cache.push((half_width, key, k.clone()));
-            k
-        })
+    fn cached(half_width: usize, cutoff: f64) -> std::sync::Arc<Kernel> {
+        // A poisoned lock only means another thread panicked while holding it; the cache
+        // holds finished kernels only.
+        let mut cache = KERNELS.lock().unwrap_or_else(|e| e.into_inner());
+        let key = cutoff.to_bits();
+        if let Some((_, _, k)) = cache.iter().find(|(h, c, _)| *h == half_width && *c == key) {
+            return k.clone();
+        }
+        let k = std::sync::Arc::new(Kernel::new(half_width, cutoff));
+        cache.push((half_width, key, k.clone()));
+        k
     }
 
     fn new(half_width: usize, cutoff: f64) -> Self {
