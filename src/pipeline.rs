@@ -283,6 +283,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                 let pool = assembler.sample_pool();
                 scope.spawn(move || {
                     let mut analyser = Analyser::new();
+                    // While the reader gets to the end of the first section (the workers have
+                    // nothing else to do then).
+                    analyser.prepare(&analysis.spectra);
                     let mut out = Vec::new();
                     let mut warnings = Vec::new();
                     loop {

@@ -108,11 +108,32 @@ impl Default for Analyser {
     }
 }
 
+/// The distance-domain resampling of the analysis: 6 kernel taps a side (passband error well
+/// under 1 dB up to the 1.2 kHz band top at 20 kHz sampling, a third of the default's cost;
+/// resampling dominates the replay).
+fn resample_options(dx_m: f64) -> dsp::ResampleOptions {
+    dsp::ResampleOptions {
+        dx_m,
+        half_width: 6,
+        ..Default::default()
+    }
+}
+
 impl Analyser {
     pub fn new() -> Analyser {
         Analyser {
             planner: WelchPlanner::new(),
         }
+    }
+
+    /// Makes ready what the first passage would otherwise build (the Welch plans of the
+    /// configured segment lengths, the fine comb segment included, and the resampling kernel),
+    /// e.g. while a worker waits for its first passage; the results are the same either way.
+    pub fn prepare(&mut self, settings: &SpectraSettings) {
+        self.planner.prepare(settings.time_segment_len);
+        self.planner.prepare(settings.distance_segment_len);
+        self.planner.prepare(4 * settings.distance_segment_len);
+        dsp::prepare_kernel(&resample_options(settings.distance_step_m));
     }
 
     /// Analyses one passage. `wheel_circumference_m`: where wheel-flat combs are looked for
@@ -229,13 +250,7 @@ impl Analyser {
                     chainage_m: q.x,
                 })
                 .collect();
-            // 6 kernel taps a side: passband error well under 1 dB up to the 1.2 kHz band top
-            // at 20 kHz sampling, a third of the default's cost (resampling dominates replay).
-            let ropts = dsp::ResampleOptions {
-                dx_m: dx,
-                half_width: 6,
-                ..Default::default()
-            };
+            let ropts = resample_options(dx);
             match dsp::resample_to_distance(&g.samples, g.t0, g.sample_rate_hz, &pts, &ropts) {
                 Ok(r) => resampled.push(r.values),
                 Err(dsp::DspError::TooShort { .. }) | Err(dsp::DspError::NoOverlap { .. }) => {

@@ -339,6 +339,12 @@ impl GridPoints<'_> {
     }
 }
 
+/// Builds the kernel table of these options now (it is shared by every thread) instead of at
+/// the first [`resample_to_distance`] that needs it; the results are the same either way.
+pub fn prepare_kernel(opts: &ResampleOptions) {
+    let _ = Kernel::cached(opts.half_width, opts.cutoff);
+}
+
 /// Empties `v` and makes room for `n` elements: a buffer too small is replaced, not grown (its
 /// contents are not needed, and growing copies them into freshly faulted pages), with a
 /// quarter to spare, so that passages of similar lengths do not each fault in a new buffer.

@@ -194,6 +194,14 @@ impl WelchPlanner {
         }
     }
 
+    /// Makes the plan of segment length `n` now (FFT plan, window and this planner's buffers)
+    /// instead of at its first use; the estimates are the same either way.
+    pub fn prepare(&mut self, n: usize) {
+        if n > 0 {
+            self.plans.entry(n).or_insert_with(|| Plan::new(n));
+        }
+    }
+
     /// Welch PSD of `x` sampled at `sample_rate` (samples/s or samples/m).
     pub fn psd<T: Copy + Into<f64>>(
         &mut self,
