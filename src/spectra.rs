@@ -132,7 +132,8 @@ impl Analyser {
     pub fn prepare(&mut self, settings: &SpectraSettings) {
         self.planner.prepare(settings.time_segment_len);
         self.planner.prepare(settings.distance_segment_len);
-        self.planner.prepare(4 * settings.distance_segment_len);
+        self.planner
+            .prepare_single(4 * settings.distance_segment_len);
         dsp::prepare_kernel(&resample_options(settings.distance_step_m));
     }
 
@@ -274,14 +275,16 @@ impl Analyser {
         };
         let main = self.welch_avg(&resampled, dx, &opts)?;
         // A finer-resolution spectrum (4x the segment) for wheel-flat combs, whose lines are
-        // only 1/C apart; only where the passage is long enough for a few averages.
+        // only 1/C apart; only where the passage is long enough for a few averages. Searched
+        // internally, never reported: its FFTs run in single precision (twice as fast at this
+        // length; the comb contrast is a difference of dB levels, unaffected at 1e-6).
         let fine_len = 4 * opts.segment_len;
         let comb = if longest >= 2 * fine_len {
             let fine = WelchOptions {
                 segment_len: fine_len,
                 overlap: fine_len / 2,
             };
-            self.welch_avg(&resampled, dx, &fine)?
+            self.welch_avg_single(&resampled, dx, &fine)?
         } else {
             None
         };
@@ -294,12 +297,36 @@ impl Analyser {
         dx: f64,
         opts: &WelchOptions,
     ) -> Result<Option<Psd>, AnalysisError> {
+        self.welch_avg_with(signals, dx, opts, false)
+    }
+
+    /// [`welch_avg`](Self::welch_avg) with single-precision FFTs (for the comb search only).
+    fn welch_avg_single(
+        &mut self,
+        signals: &[Vec<f32>],
+        dx: f64,
+        opts: &WelchOptions,
+    ) -> Result<Option<Psd>, AnalysisError> {
+        self.welch_avg_with(signals, dx, opts, true)
+    }
+
+    fn welch_avg_with(
+        &mut self,
+        signals: &[Vec<f32>],
+        dx: f64,
+        opts: &WelchOptions,
+        single: bool,
+    ) -> Result<Option<Psd>, AnalysisError> {
         let mut acc = Averager::default();
         for r in signals {
             if r.len() < opts.segment_len {
                 continue;
             }
-            let psd = self.planner.psd(r, 1.0 / dx, opts)?;
+            let psd = if single {
+                self.planner.psd_single(r, 1.0 / dx, opts)?
+            } else {
+                self.planner.psd(r, 1.0 / dx, opts)?
+            };
             acc.add(psd, welch_count(r.len(), opts));
         }
         Ok(acc.finish())

@@ -20,7 +20,8 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use rustfft::num_complex::Complex;
-use rustfft::{Fft, FftPlanner};
+use rustfft::num_traits::{FromPrimitive, ToPrimitive};
+use rustfft::{Fft, FftNum, FftPlanner};
 
 use super::{check_finite, ordered, positive_finite, DspError, Result};
 
@@ -114,37 +115,61 @@ impl Psd {
 
 /// One planned segment length: FFT and window (shared, see [`shared_plan`]) and this
 /// planner's buffers.
-struct Plan {
-    fft: Arc<dyn Fft<f64>>,
+struct Plan<F: FftFloat> {
+    fft: Arc<dyn Fft<F>>,
     window: Arc<[f64]>,
     window_sq_sum: f64,
-    buf: Vec<Complex<f64>>,
-    scratch: Vec<Complex<f64>>,
+    buf: Vec<Complex<F>>,
+    scratch: Vec<Complex<F>>,
 }
 
-impl Plan {
+impl<F: FftFloat> Plan<F> {
     fn new(n: usize) -> Self {
-        let (fft, window, window_sq_sum) = shared_plan(n);
-        let scratch = vec![Complex::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let (fft, window, window_sq_sum) = shared_plan::<F>(n);
+        let zero = Complex::new(F::zero(), F::zero());
+        let scratch = vec![zero; fft.get_inplace_scratch_len()];
         Plan {
             fft,
             window,
             window_sq_sum,
-            buf: vec![Complex::new(0.0, 0.0); n],
+            buf: vec![zero; n],
             scratch,
         }
     }
 }
 
 /// The FFT plan, window and window power of one segment length.
-type SharedPlan = (Arc<dyn Fft<f64>>, Arc<[f64]>, f64);
+type SharedPlan<F> = (Arc<dyn Fft<F>>, Arc<[f64]>, f64);
+
+/// The process-wide plans of one FFT precision.
+type PlanCache<F> = std::sync::Mutex<(FftPlanner<F>, HashMap<usize, SharedPlan<F>>)>;
+
+/// The precision an FFT runs in: f64 for the reported estimates (equal to scipy), f32 for
+/// internal detection spectra ([`WelchPlanner::psd_single`]). Windowing and accumulation run
+/// in f64 either way.
+trait FftFloat: FftNum + FromPrimitive + ToPrimitive {
+    /// This precision's process-wide plans.
+    fn plans() -> &'static PlanCache<Self>;
+}
+
+impl FftFloat for f64 {
+    fn plans() -> &'static PlanCache<f64> {
+        static CACHE: std::sync::OnceLock<PlanCache<f64>> = std::sync::OnceLock::new();
+        CACHE.get_or_init(|| std::sync::Mutex::new((FftPlanner::new(), HashMap::new())))
+    }
+}
+
+impl FftFloat for f32 {
+    fn plans() -> &'static PlanCache<f32> {
+        static CACHE: std::sync::OnceLock<PlanCache<f32>> = std::sync::OnceLock::new();
+        CACHE.get_or_init(|| std::sync::Mutex::new((FftPlanner::new(), HashMap::new())))
+    }
+}
 
 /// FFT plans and windows by segment length, made once per process and shared by every
 /// [`WelchPlanner`] (each worker has its own): planning and the twiddle tables are paid once.
-fn shared_plan(n: usize) -> SharedPlan {
-    type Cache = (FftPlanner<f64>, HashMap<usize, SharedPlan>);
-    static CACHE: std::sync::OnceLock<std::sync::Mutex<Cache>> = std::sync::OnceLock::new();
-    let cache = CACHE.get_or_init(|| std::sync::Mutex::new((FftPlanner::new(), HashMap::new())));
+fn shared_plan<F: FftFloat>(n: usize) -> SharedPlan<F> {
+    let cache = F::plans();
     // A poisoned lock still holds complete entries (an entry is inserted whole).
     let mut guard = cache.lock().unwrap_or_else(|e| e.into_inner());
     let (planner, plans) = &mut *guard;
@@ -167,7 +192,9 @@ fn shared_plan(n: usize) -> SharedPlan {
 /// Not `Sync`-shared: give each worker its own planner (its buffers; the FFT plans and windows
 /// are shared process-wide).
 pub struct WelchPlanner {
-    plans: HashMap<usize, Plan>,
+    plans: HashMap<usize, Plan<f64>>,
+    /// Single-precision plans ([`psd_single`](Self::psd_single)).
+    plans_single: HashMap<usize, Plan<f32>>,
 }
 
 impl Default for WelchPlanner {
@@ -191,6 +218,7 @@ impl WelchPlanner {
     pub fn new() -> Self {
         WelchPlanner {
             plans: HashMap::new(),
+            plans_single: HashMap::new(),
         }
     }
 
@@ -199,6 +227,13 @@ impl WelchPlanner {
     pub fn prepare(&mut self, n: usize) {
         if n > 0 {
             self.plans.entry(n).or_insert_with(|| Plan::new(n));
+        }
+    }
+
+    /// As [`prepare`](Self::prepare) for [`psd_single`](Self::psd_single).
+    pub fn prepare_single(&mut self, n: usize) {
+        if n > 0 {
+            self.plans_single.entry(n).or_insert_with(|| Plan::new(n));
         }
     }
 
@@ -227,112 +262,156 @@ impl WelchPlanner {
         opts: &WelchOptions,
         out: &mut Psd,
     ) -> Result<()> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports the feature the function is compiled for
-            // (checked just above).
-            return unsafe { self.psd_into_avx2(x, sample_rate, opts, out) };
-        }
-        self.psd_into_portable(x, sample_rate, opts, out)
+        welch_into(&mut self.plans, x, sample_rate, opts, out)
     }
 
+    /// As [`psd`](Self::psd) with the FFTs in single precision (windowing and averaging still
+    /// in double): about twice as fast for long segments, with bins within ≈ 1e-6 of the
+    /// largest bin of the double-precision estimate. For spectra that are only searched
+    /// internally (e.g. for a wheel flat's comb of lines), not for reported estimates, which
+    /// must equal scipy's.
+    pub fn psd_single<T: Copy + Into<f64>>(
+        &mut self,
+        x: &[T],
+        sample_rate: f64,
+        opts: &WelchOptions,
+    ) -> Result<Psd> {
+        let mut out = Psd::default();
+        welch_into(&mut self.plans_single, x, sample_rate, opts, &mut out)?;
+        Ok(out)
+    }
+}
+
+/// The estimate with the plans of one FFT precision. On x86-64 processors with AVX2 (detected
+/// at run time) the windowing and accumulation loops are compiled for it (the FFT picks its own
+/// instructions); the arithmetic is the same, so are the results.
+fn welch_into<T: Copy + Into<f64>, F: FftFloat>(
+    plans: &mut HashMap<usize, Plan<F>>,
+    x: &[T],
+    sample_rate: f64,
+    opts: &WelchOptions,
+    out: &mut Psd,
+) -> Result<()> {
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn psd_into_avx2<T: Copy + Into<f64>>(
-        &mut self,
-        x: &[T],
-        sample_rate: f64,
-        opts: &WelchOptions,
-        out: &mut Psd,
-    ) -> Result<()> {
-        self.psd_into_portable(x, sample_rate, opts, out)
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports the feature the function is compiled for (checked
+        // just above).
+        return unsafe { welch_into_avx2(plans, x, sample_rate, opts, out) };
+    }
+    welch_into_portable(plans, x, sample_rate, opts, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn welch_into_avx2<T: Copy + Into<f64>, F: FftFloat>(
+    plans: &mut HashMap<usize, Plan<F>>,
+    x: &[T],
+    sample_rate: f64,
+    opts: &WelchOptions,
+    out: &mut Psd,
+) -> Result<()> {
+    welch_into_portable(plans, x, sample_rate, opts, out)
+}
+
+/// `v` in the FFT's precision (exact for f64).
+#[inline(always)]
+fn narrow<F: FftFloat>(v: f64) -> F {
+    F::from_f64(v).unwrap_or_else(F::zero)
+}
+
+/// `v` in double precision (exact).
+#[inline(always)]
+fn widen<F: FftFloat>(v: F) -> f64 {
+    v.to_f64().unwrap_or(f64::NAN)
+}
+
+#[inline(always)]
+fn welch_into_portable<T: Copy + Into<f64>, F: FftFloat>(
+    plans: &mut HashMap<usize, Plan<F>>,
+    x: &[T],
+    sample_rate: f64,
+    opts: &WelchOptions,
+    out: &mut Psd,
+) -> Result<()> {
+    opts.validate()?;
+    if !(sample_rate.is_finite() && sample_rate > 0.0) {
+        return Err(DspError::BadOption {
+            name: "sample_rate",
+            value: sample_rate,
+            expected: "finite and > 0",
+        });
+    }
+    let n = opts.segment_len;
+    if x.len() < n {
+        return Err(DspError::TooShort {
+            what: "welch input",
+            len: x.len(),
+            needed: n,
+        });
+    }
+    check_finite("welch input", x)?;
+
+    let plan = plans.entry(n).or_insert_with(|| Plan::new(n));
+
+    let n_bins = n / 2 + 1;
+    out.bin_width = sample_rate / n as f64;
+    out.values.clear();
+    out.values.resize(n_bins, 0.0);
+    let acc = &mut out.values[..];
+
+    let step = opts.step();
+    let n_seg = opts.n_segments(x.len());
+    let mut seg = 0;
+    // Pairs of segments share one complex FFT.
+    while seg + 1 < n_seg {
+        let a = &x[seg * step..seg * step + n];
+        let b = &x[(seg + 1) * step..(seg + 1) * step + n];
+        let mean_a = mean(a);
+        let mean_b = mean(b);
+        for (((z, &xa), &xb), &w) in plan.buf.iter_mut().zip(a).zip(b).zip(plan.window.iter()) {
+            *z = Complex::new(
+                narrow((xa.into() - mean_a) * w),
+                narrow((xb.into() - mean_b) * w),
+            );
+        }
+        plan.fft
+            .process_with_scratch(&mut plan.buf, &mut plan.scratch);
+        let z = &plan.buf;
+        acc[0] += widen(z[0].norm_sqr());
+        // Bin k pairs z[k] with z[n − k], k = 1 … n_bins − 1 (written with a reversed
+        // iterator so that the loop vectorises).
+        let mirrored = z[n + 1 - n_bins..].iter().rev();
+        for ((p, zk), zm) in acc[1..].iter_mut().zip(&z[1..n_bins]).zip(mirrored) {
+            *p += 0.5 * (widen(zk.norm_sqr()) + widen(zm.norm_sqr()));
+        }
+        seg += 2;
+    }
+    if seg < n_seg {
+        let a = &x[seg * step..seg * step + n];
+        let mean_a = mean(a);
+        for ((z, &xa), &w) in plan.buf.iter_mut().zip(a).zip(plan.window.iter()) {
+            *z = Complex::new(narrow((xa.into() - mean_a) * w), F::zero());
+        }
+        plan.fft
+            .process_with_scratch(&mut plan.buf, &mut plan.scratch);
+        for (p, z) in acc.iter_mut().zip(&plan.buf) {
+            *p += widen(z.norm_sqr());
+        }
     }
 
-    #[inline(always)]
-    fn psd_into_portable<T: Copy + Into<f64>>(
-        &mut self,
-        x: &[T],
-        sample_rate: f64,
-        opts: &WelchOptions,
-        out: &mut Psd,
-    ) -> Result<()> {
-        opts.validate()?;
-        if !(sample_rate.is_finite() && sample_rate > 0.0) {
-            return Err(DspError::BadOption {
-                name: "sample_rate",
-                value: sample_rate,
-                expected: "finite and > 0",
-            });
-        }
-        let n = opts.segment_len;
-        if x.len() < n {
-            return Err(DspError::TooShort {
-                what: "welch input",
-                len: x.len(),
-                needed: n,
-            });
-        }
-        check_finite("welch input", x)?;
-
-        let plan = self.plans.entry(n).or_insert_with(|| Plan::new(n));
-
-        let n_bins = n / 2 + 1;
-        out.bin_width = sample_rate / n as f64;
-        out.values.clear();
-        out.values.resize(n_bins, 0.0);
-        let acc = &mut out.values[..];
-
-        let step = opts.step();
-        let n_seg = opts.n_segments(x.len());
-        let mut seg = 0;
-        // Pairs of segments share one complex FFT.
-        while seg + 1 < n_seg {
-            let a = &x[seg * step..seg * step + n];
-            let b = &x[(seg + 1) * step..(seg + 1) * step + n];
-            let mean_a = mean(a);
-            let mean_b = mean(b);
-            for (((z, &xa), &xb), &w) in plan.buf.iter_mut().zip(a).zip(b).zip(plan.window.iter()) {
-                *z = Complex::new((xa.into() - mean_a) * w, (xb.into() - mean_b) * w);
-            }
-            plan.fft
-                .process_with_scratch(&mut plan.buf, &mut plan.scratch);
-            let z = &plan.buf;
-            acc[0] += z[0].norm_sqr();
-            // Bin k pairs z[k] with z[n − k], k = 1 … n_bins − 1 (written with a reversed
-            // iterator so that the loop vectorises).
-            let mirrored = z[n + 1 - n_bins..].iter().rev();
-            for ((p, zk), zm) in acc[1..].iter_mut().zip(&z[1..n_bins]).zip(mirrored) {
-                *p += 0.5 * (zk.norm_sqr() + zm.norm_sqr());
-            }
-            seg += 2;
-        }
-        if seg < n_seg {
-            let a = &x[seg * step..seg * step + n];
-            let mean_a = mean(a);
-            for ((z, &xa), &w) in plan.buf.iter_mut().zip(a).zip(plan.window.iter()) {
-                *z = Complex::new((xa.into() - mean_a) * w, 0.0);
-            }
-            plan.fft
-                .process_with_scratch(&mut plan.buf, &mut plan.scratch);
-            for (p, z) in acc.iter_mut().zip(&plan.buf) {
-                *p += z.norm_sqr();
-            }
-        }
-
-        // Density scaling, mean over segments, one-sided doubling (not DC, not an even-length
-        // Nyquist bin).
-        let scale = 1.0 / (sample_rate * plan.window_sq_sum * n_seg as f64);
-        let doubled_end = if n % 2 == 0 { n_bins - 1 } else { n_bins };
-        for (k, p) in acc.iter_mut().enumerate() {
-            let s = if k >= 1 && k < doubled_end {
-                2.0 * scale
-            } else {
-                scale
-            };
-            *p *= s;
-        }
-        Ok(())
+    // Density scaling, mean over segments, one-sided doubling (not DC, not an even-length
+    // Nyquist bin).
+    let scale = 1.0 / (sample_rate * plan.window_sq_sum * n_seg as f64);
+    let doubled_end = if n % 2 == 0 { n_bins - 1 } else { n_bins };
+    for (k, p) in acc.iter_mut().enumerate() {
+        let s = if k >= 1 && k < doubled_end {
+            2.0 * scale
+        } else {
+            scale
+        };
+        *p *= s;
     }
+    Ok(())
 }
 
 /// Mean with eight independent partial sums (vectorisable; a single running sum is one long
@@ -354,6 +433,42 @@ fn mean<T: Copy + Into<f64>>(x: &[T]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The single-precision estimate against the double-precision one (itself checked against
+    /// scipy's golden vectors): a tone 60 dB over white noise, 32768-sample segments. Every
+    /// bin within 1e-5 of the largest, and within 1e-3 relative where the spectrum is within
+    /// 40 dB of its peak; the peak bin the same.
+    #[test]
+    fn single_precision_estimate_is_the_double_one_within_its_rounding() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let fs = 1000.0;
+        let x: Vec<f32> = (0..200_000)
+            .map(|i| {
+                let t = i as f64 / fs;
+                (1000.0 * (std::f64::consts::TAU * 61.3 * t).sin() + rng.gen_range(-1.0..1.0))
+                    as f32
+            })
+            .collect();
+        let opts = WelchOptions {
+            segment_len: 32768,
+            overlap: 16384,
+        };
+        let mut p = WelchPlanner::new();
+        let d = p.psd(&x, fs, &opts).unwrap();
+        let s = p.psd_single(&x, fs, &opts).unwrap();
+        assert_eq!(d.values.len(), s.values.len());
+        assert_eq!(d.bin_width, s.bin_width);
+        let max = d.values.iter().cloned().fold(0.0, f64::max);
+        let argmax = |v: &[f64]| (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap();
+        assert_eq!(argmax(&d.values), argmax(&s.values));
+        for (k, (a, b)) in d.values.iter().zip(&s.values).enumerate() {
+            assert!((a - b).abs() <= 1e-5 * max, "bin {k}: {a} vs {b}");
+            if *a >= 1e-4 * max {
+                assert!((a - b).abs() <= 1e-3 * a, "bin {k}: {a} vs {b}");
+            }
+        }
+    }
 
     /// Direct O(N²) periodogram of one segment, as an independent oracle.
     fn direct_psd(x: &[f64], fs: f64) -> Vec<f64> {
