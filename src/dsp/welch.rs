@@ -12,6 +12,9 @@
 //! complex FFT (one in the real part, one in the imaginary part); because the periodogram only
 //! needs |X_k|² + |Y_k|² = (|Z_k|² + |Z_{N−k}|²)/2, no cross terms need to be separated.
 //!
+//! The FFTs run in double precision; [`WelchPlanner::psd_single`] runs them in single precision
+//! for spectra that are only searched internally (windowing and averaging stay in double).
+//!
 //! Short input: unlike scipy, which shrinks `nperseg` to the input length with a warning, an
 //! input shorter than `segment_len` is an error ([`DspError::TooShort`]), so that a spectrum's
 //! resolution never changes silently.
