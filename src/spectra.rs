@@ -273,7 +273,7 @@ impl Analyser {
         let Some(opts) = fitted_options(seg, overlap, longest) else {
             return Ok((None, None));
         };
-        let main = self.welch_avg(&resampled, dx, &opts)?;
+        let main = self.welch_avg(&resampled, dx, &opts, Precision::Double)?;
         // A finer-resolution spectrum (4x the segment) for wheel-flat combs, whose lines are
         // only 1/C apart; only where the passage is long enough for a few averages. Searched
         // internally, never reported: its FFTs run in single precision (twice as fast at this
@@ -284,7 +284,7 @@ impl Analyser {
                 segment_len: fine_len,
                 overlap: fine_len / 2,
             };
-            self.welch_avg_single(&resampled, dx, &fine)?
+            self.welch_avg(&resampled, dx, &fine, Precision::Single)?
         } else {
             None
         };
@@ -296,41 +296,29 @@ impl Analyser {
         signals: &[Vec<f32>],
         dx: f64,
         opts: &WelchOptions,
-    ) -> Result<Option<Psd>, AnalysisError> {
-        self.welch_avg_with(signals, dx, opts, false)
-    }
-
-    /// [`welch_avg`](Self::welch_avg) with single-precision FFTs (for the comb search only).
-    fn welch_avg_single(
-        &mut self,
-        signals: &[Vec<f32>],
-        dx: f64,
-        opts: &WelchOptions,
-    ) -> Result<Option<Psd>, AnalysisError> {
-        self.welch_avg_with(signals, dx, opts, true)
-    }
-
-    fn welch_avg_with(
-        &mut self,
-        signals: &[Vec<f32>],
-        dx: f64,
-        opts: &WelchOptions,
-        single: bool,
+        precision: Precision,
     ) -> Result<Option<Psd>, AnalysisError> {
         let mut acc = Averager::default();
         for r in signals {
             if r.len() < opts.segment_len {
                 continue;
             }
-            let psd = if single {
-                self.planner.psd_single(r, 1.0 / dx, opts)?
-            } else {
-                self.planner.psd(r, 1.0 / dx, opts)?
+            let psd = match precision {
+                Precision::Double => self.planner.psd(r, 1.0 / dx, opts)?,
+                Precision::Single => self.planner.psd_single(r, 1.0 / dx, opts)?,
             };
             acc.add(psd, welch_count(r.len(), opts));
         }
         Ok(acc.finish())
     }
+}
+
+/// FFT precision of a distance-domain estimate: double for reported spectra (equal to scipy),
+/// single for the internal comb search.
+#[derive(Clone, Copy)]
+enum Precision {
+    Double,
+    Single,
 }
 
 /// The configured segment length, or the largest power of two that fits a short passage
@@ -929,14 +917,7 @@ mod tests {
             })
             .collect();
         let x_end = v0 * dur + 0.5 * accel * dur * dur;
-        let sensor = SensorInfo {
-            sensor_id: "s".into(),
-            location: Location::AxleBox,
-            side: Side::Left,
-            axis: 0,
-            wheelset: 1,
-            mount_chainage_m: f64::NAN,
-        };
+        let sensor = SensorInfo::left_axle_box("s");
         let p = one_segment_passage(sensor, samples, fs, track, dur, x_end / dur);
         (p, x_end / dur)
     }

@@ -327,13 +327,7 @@ impl GridPoints<'_> {
         let mut rs = [0.0; 8];
         for k in 0..8 {
             us[k] = (t[k + 1] - self.t0_s) * self.rate;
-            let dt = 0.5 * (t[k + 2] - t[k]);
-            let r = if dt > 0.0 {
-                (1.0 / (self.sample_rate_hz * dt)).clamp(MIN_BANDWIDTH_RATIO, 1.0)
-            } else {
-                1.0
-            };
-            rs[k] = (r * self.factor).min(1.0);
+            rs[k] = (self.ratio_of(0.5 * (t[k + 2] - t[k])) * self.factor).min(1.0);
         }
         (us, rs)
     }

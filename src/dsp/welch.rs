@@ -208,10 +208,14 @@ impl Default for WelchPlanner {
 
 impl std::fmt::Debug for WelchPlanner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut lens: Vec<_> = self.plans.keys().collect();
-        lens.sort();
+        fn sorted<V>(m: &HashMap<usize, V>) -> Vec<usize> {
+            let mut l: Vec<usize> = m.keys().copied().collect();
+            l.sort();
+            l
+        }
         f.debug_struct("WelchPlanner")
-            .field("planned_lengths", &lens)
+            .field("planned_lengths", &sorted(&self.plans))
+            .field("planned_single_lengths", &sorted(&self.plans_single))
             .finish()
     }
 }

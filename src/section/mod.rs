@@ -62,6 +62,21 @@ pub struct SensorInfo {
     pub mount_chainage_m: f64,
 }
 
+#[cfg(test)]
+impl SensorInfo {
+    /// Test fixture: axis-0 axle-box sensor `id` on the left wheel of the leading wheelset.
+    pub(crate) fn left_axle_box(id: &str) -> SensorInfo {
+        SensorInfo {
+            sensor_id: id.into(),
+            location: Location::AxleBox,
+            side: Side::Left,
+            axis: 0,
+            wheelset: 1,
+            mount_chainage_m: f64::NAN,
+        }
+    }
+}
+
 /// Contiguous, finite samples at one rate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
@@ -1531,14 +1546,7 @@ mod tests {
         let passage = |caps: &[usize]| Passage {
             section_idx: 0,
             passage_idx: 0,
-            sensor: SensorInfo {
-                sensor_id: "s".into(),
-                location: Location::AxleBox,
-                side: Side::Left,
-                axis: 0,
-                wheelset: 1,
-                mount_chainage_m: f64::NAN,
-            },
+            sensor: SensorInfo::left_axle_box("s"),
             t_start: 0.0,
             t_end: 1.0,
             segments: caps
