@@ -235,6 +235,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
 
     let mut outcome = ReplayOutcome::default();
     let mut assembler = Assembler::new(line.clone(), AssemblerOptions::default());
+    assembler.defer_materialisation(true);
     let analysis = &libs.analysis;
     let accel_schema = AccelChunk::schema_text();
     let position_schema = TrackPosition::schema_text();
@@ -303,6 +304,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         // A bug in the analysis of one passage must not take the others
                         // with it: the passage is reported as not analysed.
                         let run = std::panic::AssertUnwindSafe(|| {
+                            // The samples are copied and the track densified here, not on
+                            // the reading thread.
+                            p.materialise();
                             analyser.analyse(
                                 &p,
                                 &analysis.spectra,
@@ -346,17 +350,17 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             match item {
                 Ok(r) => {
                     outcome.messages_read += 1;
-                    let done = match &r.frame {
-                        Frame::Accel(c) => assembler.push_accel(r.log_time_ns, c),
-                        Frame::Position(p) => assembler.push_position(r.log_time_ns, p),
+                    let accel = matches!(r.frame, Frame::Accel(_));
+                    let done = match r.frame {
+                        Frame::Accel(c) => assembler.push_accel_owned(r.log_time_ns, c),
+                        Frame::Position(p) => assembler.push_position(r.log_time_ns, &p),
                     };
                     for p in done {
                         let _ = pass_tx.send(p);
                     }
                     if rec_thread.is_some() {
-                        // The decoded frame stays here (freed where it was made).
                         rec_batch.push(ToRecord {
-                            accel: matches!(r.frame, Frame::Accel(_)),
+                            accel,
                             topic: r.topic,
                             log_time_ns: r.log_time_ns,
                             publish_time_ns: r.publish_time_ns,

@@ -947,6 +947,7 @@ mod tests {
             decided_log_time_ns: 0,
             complete: true,
             issues: vec![],
+            deferred: None,
         }
     }
 

@@ -4,7 +4,8 @@
 //! Role: transform, incremental (the same code serves replay and the live node). Input: the
 //! decoded TrackPosition and AccelChunk messages in log-time order; output: passages, each
 //! holding the contiguous, finite sample segments recorded while the sensor was in the section
-//! and the sensor's chainage track over that time. Times are seconds relative to the first
+//! and the sensor's chainage track over that time (copied and densified by
+//! [`Passage::materialise`], on the assembler's thread or, deferred, on the consumer's). Times are seconds relative to the first
 //! stamp seen (f64 keeps sub-microsecond precision for days); chainage in metres.
 //!
 //! Where a sensor is:
@@ -121,12 +122,102 @@ pub struct Passage {
     pub complete: bool,
     /// Why the passage is incomplete (empty when complete).
     pub issues: Vec<String>,
+    /// Copying the samples and densifying the track, left to whoever consumes the passage
+    /// when the assembler defers it ([`Assembler::defer_materialisation`]); until
+    /// [`Passage::materialise`] runs, `segments` and `track` are empty and `mean_speed_mps`,
+    /// `complete` and `issues` not final. None once materialised.
+    pub deferred: Option<Box<Deferred>>,
 }
 
 impl Passage {
     pub fn samples_used(&self) -> usize {
         self.segments.iter().map(|s| s.samples.len()).sum()
     }
+
+    /// Completes a deferred passage (a no-op on a complete one): copies the segments out of
+    /// the received chunks into buffers from the assembler's pool, densifies the chainage
+    /// track, and settles `mean_speed_mps`, `complete` and `issues`. The result is the
+    /// passage a non-deferring assembler returns.
+    pub fn materialise(&mut self) {
+        let Some(d) = self.deferred.take() else {
+            return;
+        };
+        let d = *d;
+        self.segments = d
+            .segments
+            .iter()
+            .map(|g| {
+                let n = g.pieces.iter().map(|p| p.len).sum();
+                let mut samples = d.pool.take(n);
+                for p in &g.pieces {
+                    samples.extend_from_slice(p.samples());
+                }
+                Segment {
+                    t0: g.t0,
+                    sample_rate_hz: g.sample_rate_hz,
+                    samples,
+                }
+            })
+            .collect();
+        let track = match &d.track {
+            Some(t) => densify_track(&t.fixes, self.t_start, self.t_end, t),
+            None => Vec::new(),
+        };
+        if let Some((length, min_span)) = d.span_check {
+            // The passage must have covered the section (not a fragment of it).
+            let (t_a, t_b) = (self.t_start, self.t_end);
+            let inside = |q: &&TrackPoint| q.t >= t_a && q.t <= t_b;
+            let span = match (track.iter().find(inside), track.iter().rfind(inside)) {
+                (Some(a), Some(b)) => (b.x - a.x).abs(),
+                _ => 0.0,
+            };
+            if span < min_span {
+                self.issues
+                    .push(format!("covers {span:.1} m of the {length:.1} m section"));
+            }
+        }
+        self.mean_speed_mps = match (track.first(), track.last()) {
+            (Some(a), Some(b)) if b.t > a.t => ((b.x - a.x) / (b.t - a.t)).abs(),
+            _ => 0.0,
+        };
+        self.track = track;
+        self.issues.dedup();
+        self.complete = self.issues.is_empty();
+    }
+}
+
+/// What [`Passage::materialise`] needs: the segments as pieces of the received chunks, and
+/// the position fixes with what densifying them takes.
+#[derive(Debug, Clone)]
+pub struct Deferred {
+    segments: Vec<PlannedSegment>,
+    track: Option<TrackSpec>,
+    /// Axle-box passages: the section length and the shortest span of the track inside
+    /// [t_start, t_end] that covers it, m.
+    span_check: Option<(f64, f64)>,
+    pool: SamplePool,
+}
+
+/// A segment before its samples are copied.
+#[derive(Debug, Clone)]
+struct PlannedSegment {
+    t0: f64,
+    sample_rate_hz: f64,
+    pieces: Vec<Piece>,
+}
+
+/// The fixes around a passage and how to densify them ([`densify_track`]).
+#[derive(Debug, Clone)]
+struct TrackSpec {
+    /// The passage's fixes plus the smoothing margin either side (at least one).
+    fixes: Vec<TrackPoint>,
+    /// +1 when chainage increases in the direction of travel, -1 otherwise.
+    dir: f64,
+    /// Distance of the sensor behind the leading wheelset, m.
+    offset: f64,
+    smoothing_s: f64,
+    step_s: f64,
+    max_gap_s: f64,
 }
 
 /// Sample buffers handed back by whoever consumed the passages, reused for the next ones: a
@@ -210,32 +301,167 @@ impl Default for AssemblerOptions {
     }
 }
 
+/// One chunk's samples as received, shared by the run and the passages that use them (the
+/// assembler never copies samples; a passage's segments are copied out of these where the
+/// passage is consumed, see [`Passage::materialise`]).
+#[derive(Debug)]
+struct ChunkSamples {
+    samples: Vec<f32>,
+    /// No NaN or infinite sample (the common case: segmenting skips the chunk).
+    finite: bool,
+}
+
+/// Samples `[offset, offset + len)` of one received chunk.
+#[derive(Debug, Clone)]
+struct Piece {
+    chunk: std::sync::Arc<ChunkSamples>,
+    offset: usize,
+    len: usize,
+}
+
+impl Piece {
+    fn samples(&self) -> &[f32] {
+        &self.chunk.samples[self.offset..self.offset + self.len]
+    }
+}
+
 /// A run of chunks that follow one another without a gap (may contain non-finite samples).
+/// Sample `i` of the run is at time `t0 + i / fs`.
 #[derive(Debug)]
 struct Run {
     t0: f64,
     fs: f64,
-    samples: Vec<f32>,
+    chunks: std::collections::VecDeque<std::sync::Arc<ChunkSamples>>,
+    /// Samples of the first chunk already pruned away.
+    skip: usize,
+    /// Samples in the run.
+    len: usize,
 }
 
-/// Samples a run makes room for when it first grows (51 s at 20.48 kHz): growing a run by
-/// doubling copied it into ever larger, freshly faulted buffers.
-const RUN_RESERVE: usize = 1 << 20;
-
 impl Run {
-    /// Appends a chunk; the first growth makes room for [`RUN_RESERVE`] samples at once.
-    fn extend(&mut self, chunk: &[f32]) {
-        let need = self.samples.len() + chunk.len();
-        if need > self.samples.capacity() && self.samples.capacity() < RUN_RESERVE {
-            self.samples
-                .reserve_exact(RUN_RESERVE.max(need) - self.samples.len());
+    fn new(t0: f64, fs: f64, chunk: std::sync::Arc<ChunkSamples>) -> Run {
+        let len = chunk.samples.len();
+        Run {
+            t0,
+            fs,
+            chunks: std::collections::VecDeque::from([chunk]),
+            skip: 0,
+            len,
         }
-        self.samples.extend_from_slice(chunk);
+    }
+
+    fn extend(&mut self, chunk: std::sync::Arc<ChunkSamples>) {
+        self.len += chunk.samples.len();
+        self.chunks.push_back(chunk);
     }
 
     fn t_end(&self) -> f64 {
-        self.t0 + self.samples.len() as f64 / self.fs
+        self.t0 + self.len as f64 / self.fs
     }
+
+    /// Drops the first `n` samples (at most all of them); `t0` stays the time of sample 0.
+    fn drop_front(&mut self, n: usize) {
+        let n = n.min(self.len);
+        self.len -= n;
+        self.t0 += n as f64 / self.fs;
+        self.skip += n;
+        while let Some(c) = self.chunks.front() {
+            if self.skip < c.samples.len() {
+                break;
+            }
+            self.skip -= c.samples.len();
+            self.chunks.pop_front();
+        }
+    }
+
+    /// Samples `[i0, i1)` of the run, as pieces of the chunks that hold them.
+    fn pieces(&self, i0: usize, i1: usize) -> Vec<Piece> {
+        let mut out = Vec::new();
+        // Position of chunk `c`'s first sample in run indices.
+        let mut start = 0usize;
+        let mut skip = self.skip;
+        for c in &self.chunks {
+            let n = c.samples.len() - skip;
+            let (a, b) = (i0.max(start), i1.min(start + n));
+            if a < b {
+                out.push(Piece {
+                    chunk: c.clone(),
+                    offset: skip + (a - start),
+                    len: b - a,
+                });
+            }
+            start += n;
+            skip = 0;
+            if start >= i1 {
+                break;
+            }
+        }
+        out
+    }
+}
+
+/// The finite stretches of run samples `[i0, i0 + total)` held by `pieces`, as run index ranges.
+fn finite_stretches(pieces: &[Piece], i0: usize) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut open: Option<usize> = None;
+    let mut at = i0;
+    for p in pieces {
+        if p.chunk.finite {
+            open.get_or_insert(at);
+        } else {
+            let x = p.samples();
+            let mut k = 0;
+            while k < x.len() {
+                match open {
+                    None => match x[k..].iter().position(|v| v.is_finite()) {
+                        Some(j) => {
+                            open = Some(at + k + j);
+                            k += j + 1;
+                        }
+                        None => k = x.len(),
+                    },
+                    Some(s) => match first_non_finite(&x[k..]) {
+                        Some(j) => {
+                            if at + k + j > s {
+                                out.push((s, at + k + j));
+                            }
+                            open = None;
+                            k += j + 1;
+                        }
+                        None => k = x.len(),
+                    },
+                }
+            }
+        }
+        at += p.len;
+    }
+    if let Some(s) = open {
+        if at > s {
+            out.push((s, at));
+        }
+    }
+    out
+}
+
+/// The pieces of `pieces` (starting at run index `i0`) that hold run samples `[a, b)`.
+fn cut_pieces(pieces: &[Piece], i0: usize, a: usize, b: usize) -> Vec<Piece> {
+    let mut out = Vec::new();
+    let mut at = i0;
+    for p in pieces {
+        let (lo, hi) = (a.max(at), b.min(at + p.len));
+        if lo < hi {
+            out.push(Piece {
+                chunk: p.chunk.clone(),
+                offset: p.offset + (lo - at),
+                len: hi - lo,
+            });
+        }
+        at += p.len;
+        if at >= b {
+            break;
+        }
+    }
+    out
 }
 
 #[derive(Debug)]
@@ -327,6 +553,8 @@ pub struct Assembler {
     warnings: Vec<String>,
     dropped_positions: usize,
     pool: SamplePool,
+    /// Passages left for their consumer to materialise.
+    defer: bool,
 }
 
 impl Assembler {
@@ -350,6 +578,7 @@ impl Assembler {
             warnings: Vec::new(),
             dropped_positions: 0,
             pool: SamplePool::default(),
+            defer: false,
         }
     }
 
@@ -599,6 +828,24 @@ impl Assembler {
 
     /// Takes one accelerometer chunk; returns the passages it completes.
     pub fn push_accel(&mut self, log_time_ns: u64, c: &AccelChunk) -> Vec<Passage> {
+        self.push_chunk(log_time_ns, c, c.samples.clone())
+    }
+
+    /// [`Assembler::push_accel`] taking the chunk: its samples are kept as they are, not
+    /// copied.
+    pub fn push_accel_owned(&mut self, log_time_ns: u64, mut c: AccelChunk) -> Vec<Passage> {
+        let samples = std::mem::take(&mut c.samples);
+        self.push_chunk(log_time_ns, &c, samples)
+    }
+
+    /// Defer copying samples and densifying tracks to whoever consumes the passages (each
+    /// calls [`Passage::materialise`]), so that this work leaves the assembling thread.
+    pub fn defer_materialisation(&mut self, on: bool) {
+        self.defer = on;
+    }
+
+    /// The chunk `c` with `samples` in place of its own (which are not looked at).
+    fn push_chunk(&mut self, log_time_ns: u64, c: &AccelChunk, samples: Vec<f32>) -> Vec<Passage> {
         self.last_log_time_ns = self.last_log_time_ns.max(log_time_ns);
         let log_s = Self::log_s(log_time_ns);
         if !(c.sample_rate_hz.is_finite() && c.sample_rate_hz > 0.0) {
@@ -608,7 +855,7 @@ impl Assembler {
             ));
             return Vec::new();
         }
-        if c.samples.is_empty() {
+        if samples.is_empty() {
             return Vec::new();
         }
         let t0_raw = self.rel_time(c.header.stamp.as_nanos());
@@ -652,7 +899,7 @@ impl Assembler {
                 }
             }
         }
-        let chunk_s = c.samples.len() as f64 / c.sample_rate_hz;
+        let chunk_s = samples.len() as f64 / c.sample_rate_hz;
         if chunk_s > self.longest_chunk_s {
             self.longest_chunk_s = chunk_s;
         }
@@ -664,12 +911,16 @@ impl Assembler {
             }
             let fs = c.sample_rate_hz;
             let mut t0 = t0_raw + s.clock_offset;
-            let non_finite = c.samples.iter().filter(|v| !v.is_finite()).count();
+            let non_finite = samples.iter().filter(|v| !v.is_finite()).count();
+            let chunk = std::sync::Arc::new(ChunkSamples {
+                samples,
+                finite: non_finite == 0,
+            });
             if non_finite > 0 {
                 warns.push(format!(
                     "sensor {} chunk at log time {log_s:.3} s: {non_finite} of {} samples are NaN/Inf; they are left out",
                     c.sensor_id,
-                    c.samples.len()
+                    chunk.samples.len()
                 ));
                 s.breaks
                     .push((t0, format!("{non_finite} non-finite samples")));
@@ -684,19 +935,16 @@ impl Assembler {
                     ));
                     s.breaks
                         .push((t0, format!("sample rate changed {} -> {} Hz", run.fs, fs)));
-                    s.runs.push(Run {
-                        t0,
-                        fs,
-                        samples: c.samples.clone(),
-                    });
+                    s.runs.push(Run::new(t0, fs, chunk));
                 }
                 Some(run) => {
                     let expected = run.t_end();
                     // Stamps with a little jitter continue the run on its own time axis; a lost
                     // chunk (a whole chunk length) is a gap, a real clock jump a jump.
-                    let tol = (0.5 / fs).max(STAMP_JITTER_FRACTION * c.samples.len() as f64 / fs);
+                    let tol =
+                        (0.5 / fs).max(STAMP_JITTER_FRACTION * chunk.samples.len() as f64 / fs);
                     if (t0 - expected).abs() <= tol {
-                        run.extend(&c.samples);
+                        run.extend(chunk);
                     } else if t0 < expected {
                         // Backwards clock jump (or overlap): continue this sensor's time axis.
                         let shift = expected - t0;
@@ -707,7 +955,7 @@ impl Assembler {
                             c.sensor_id, shift
                         ));
                         s.breaks.push((t0, "clock jump in sample stamps".into()));
-                        run.extend(&c.samples);
+                        run.extend(chunk);
                     } else {
                         let gap = t0 - expected;
                         warns.push(format!(
@@ -716,18 +964,10 @@ impl Assembler {
                         ));
                         s.breaks
                             .push((expected, format!("sample gap of {gap:.3} s")));
-                        s.runs.push(Run {
-                            t0,
-                            fs,
-                            samples: c.samples.clone(),
-                        });
+                        s.runs.push(Run::new(t0, fs, chunk));
                     }
                 }
-                None => s.runs.push(Run {
-                    t0,
-                    fs,
-                    samples: c.samples.clone(),
-                }),
+                None => s.runs.push(Run::new(t0, fs, chunk)),
             }
         }
         self.warnings.extend(warns);
@@ -986,34 +1226,27 @@ impl Assembler {
         if !pd.clean {
             issues.push("passage not observed from section start to end".to_string());
         }
-        // Samples inside [t_a, t_b], split at non-finite values.
+        // Samples inside [t_a, t_b], split at non-finite values (as pieces of the received
+        // chunks: copied out by `Passage::materialise`).
         let mut segments = Vec::new();
         let mut covered = 0.0;
         let mut rate_counts: BTreeMap<u64, usize> = BTreeMap::new();
         for run in &s.runs {
             let fs = run.fs;
             let i0 = (((t_a - run.t0) * fs).ceil().max(0.0)) as usize;
-            let i1 =
-                (((t_b - run.t0) * fs).floor() + 1.0).clamp(0.0, run.samples.len() as f64) as usize;
+            let i1 = (((t_b - run.t0) * fs).floor() + 1.0).clamp(0.0, run.len as f64) as usize;
             if i0 >= i1 {
                 continue;
             }
             covered += (i1 - i0) as f64 / fs;
-            let mut start = i0;
-            while start < i1 {
-                // The next non-finite sample (or the end) closes the segment.
-                let i = first_non_finite(&run.samples[start..i1]).map_or(i1, |p| start + p);
-                if i > start {
-                    let mut samples = self.pool.take(i - start);
-                    samples.extend_from_slice(&run.samples[start..i]);
-                    segments.push(Segment {
-                        t0: run.t0 + start as f64 / fs,
-                        sample_rate_hz: fs,
-                        samples,
-                    });
-                    *rate_counts.entry(fs.to_bits()).or_insert(0) += i - start;
-                }
-                start = i + 1;
+            let pieces = run.pieces(i0, i1);
+            for (a, b) in finite_stretches(&pieces, i0) {
+                segments.push(PlannedSegment {
+                    t0: run.t0 + a as f64 / fs,
+                    sample_rate_hz: fs,
+                    pieces: cut_pieces(&pieces, i0, a, b),
+                });
+                *rate_counts.entry(fs.to_bits()).or_insert(0) += b - a;
             }
         }
         let duration = (t_b - t_a).max(0.0);
@@ -1041,161 +1274,60 @@ impl Assembler {
             }
         }
         let info = s.info.clone();
-        let track = self.track_between(&info, t_a, t_b);
-        if info.location == Location::AxleBox {
-            // The passage must have covered the section (not a fragment of it).
-            let inside: Vec<&TrackPoint> =
-                track.iter().filter(|q| q.t >= t_a && q.t <= t_b).collect();
-            let span = match (inside.first(), inside.last()) {
-                (Some(a), Some(b)) => (b.x - a.x).abs(),
-                _ => 0.0,
-            };
+        let track = self.track_spec(&info, t_a, t_b);
+        let span_check = (info.location == Location::AxleBox).then(|| {
             let length = self.line.sections[pd.section_idx].length_m();
-            if span < length - 2.0 * self.opts.edge_slack_m - 2.0 * BOUNDARY_HYSTERESIS_M {
-                issues.push(format!("covers {span:.1} m of the {length:.1} m section"));
-            }
-        }
-        let mean_speed_mps = match (track.first(), track.last()) {
-            (Some(a), Some(b)) if b.t > a.t => ((b.x - a.x) / (b.t - a.t)).abs(),
-            _ => 0.0,
-        };
-        issues.dedup();
-        Some(Passage {
+            let min_span = length - 2.0 * self.opts.edge_slack_m - 2.0 * BOUNDARY_HYSTERESIS_M;
+            (length, min_span)
+        });
+        let mut passage = Passage {
             section_idx: pd.section_idx,
             passage_idx,
             sensor: info,
             t_start: t_a,
             t_end: t_b,
-            segments,
-            track,
-            mean_speed_mps,
+            segments: Vec::new(),
+            track: Vec::new(),
+            mean_speed_mps: 0.0,
             decided_log_time_ns: self.last_log_time_ns,
-            complete: issues.is_empty(),
+            complete: false,
             issues,
-        })
+            deferred: Some(Box::new(Deferred {
+                segments,
+                track,
+                span_check,
+                pool: self.pool.clone(),
+            })),
+        };
+        if !self.defer {
+            passage.materialise();
+        }
+        Some(passage)
     }
 
-    /// The sensor's chainage track over [t_a, t_b], densified to `track_step_s`, with the
-    /// chainage made increasing in time.
-    ///
-    /// Position fixes carry jitter (GNSS, timestamp jitter: centimetres), which would smear
-    /// short wavelengths in the distance domain, while the reported speed (tachometer) is
-    /// smooth. So the track is dead reckoning — the integral of the reported speed, exact for
-    /// piecewise-linear speed — corrected by the fixes: the residual fix − dead reckoning is
-    /// averaged over ±`track_smoothing_s` (it holds only slow drift, e.g. a worn-wheel scale
-    /// error) and added back. Where the two disagree by more than 0.5 m (speeds not
-    /// trustworthy) the fixes are used directly (cubic Hermite through them).
-    fn track_between(&self, info: &SensorInfo, t_a: f64, t_b: f64) -> Vec<TrackPoint> {
+    /// The fixes that densify into the sensor's chainage track over [t_a, t_b] (see
+    /// [`densify_track`]); None when there is no track.
+    fn track_spec(&self, info: &SensorInfo, t_a: f64, t_b: f64) -> Option<TrackSpec> {
         let pos = &self.positions;
         if pos.len() < 2 || t_b <= t_a {
-            return Vec::new();
+            return None;
         }
         let w = self.opts.track_smoothing_s;
         // The passage's fixes plus the smoothing margin either side.
         let lo = pos.partition_point(|p| p.t < t_a - w).saturating_sub(1);
         let hi = (pos.partition_point(|p| p.t <= t_b + w) + 1).min(pos.len());
-        let fixes = &pos[lo..hi];
-        let dir = self.direction;
         let offset = match info.location {
             Location::AxleBox => self.line.vehicle.wheelset_offsets_m[info.wheelset as usize - 1],
             Location::Rail => 0.0,
         };
-        // Dead reckoning along the direction of travel and its residual against the fixes.
-        let mut dead = Vec::with_capacity(fixes.len());
-        let mut acc = fixes[0].x;
-        dead.push(acc);
-        for w2 in fixes.windows(2) {
-            acc += dir * 0.5 * (w2[0].v + w2[1].v) * (w2[1].t - w2[0].t);
-            dead.push(acc);
-        }
-        let resid: Vec<f64> = fixes.iter().zip(&dead).map(|(f, d)| f.x - d).collect();
-        let mut smooth = Vec::with_capacity(fixes.len());
-        let (mut j0, mut j1, mut sum) = (0usize, 0usize, 0.0);
-        for i in 0..fixes.len() {
-            while j1 < fixes.len() && fixes[j1].t <= fixes[i].t + w {
-                sum += resid[j1];
-                j1 += 1;
-            }
-            while fixes[j0].t < fixes[i].t - w {
-                sum -= resid[j0];
-                j0 += 1;
-            }
-            smooth.push(sum / (j1 - j0) as f64);
-        }
-        let consistent = resid.iter().zip(&smooth).all(|(r, s)| (r - s).abs() <= 0.5);
-        let step = self.opts.track_step_s;
-        // Sized once (growing a multi-megabyte track by doubling cost more than filling it):
-        // the points of the fix intervals the loop below keeps, and the last point.
-        let kept = |a: &TrackPoint, b: &TrackPoint| {
-            !(b.t - a.t <= 0.0 || b.t < t_a - step || a.t > t_b + step)
-        };
-        let capacity = fixes
-            .windows(2)
-            .filter(|w| kept(&w[0], &w[1]))
-            .map(|w| (((w[1].t - w[0].t) / step).ceil() as usize).max(1))
-            .fold(1usize, usize::saturating_add);
-        let mut out = Vec::with_capacity(capacity);
-        for i in 0..fixes.len() - 1 {
-            let (a, b) = (fixes[i], fixes[i + 1]);
-            let h = b.t - a.t;
-            if !kept(&a, &b) {
-                continue;
-            }
-            let n = ((h / step).ceil() as usize).max(1);
-            let (va, vb) = (dir * a.v, dir * b.v);
-            let gap = h > self.opts.max_position_gap_s;
-            for k in 0..n {
-                let s = k as f64 / n as f64;
-                let tau = s * h;
-                let x = if consistent {
-                    // Speed linear over the step: position quadratic; residual linear.
-                    dead[i]
-                        + va * tau
-                        + 0.5 * (vb - va) * tau * s
-                        + smooth[i]
-                        + s * (smooth[i + 1] - smooth[i])
-                } else if gap {
-                    a.x + s * (b.x - a.x)
-                } else {
-                    let (h00, h10, h01, h11) = (
-                        2.0 * s.powi(3) - 3.0 * s * s + 1.0,
-                        s.powi(3) - 2.0 * s * s + s,
-                        -2.0 * s.powi(3) + 3.0 * s * s,
-                        s.powi(3) - s * s,
-                    );
-                    h00 * a.x + h10 * h * va + h01 * b.x + h11 * h * vb
-                };
-                out.push(TrackPoint {
-                    t: a.t + tau,
-                    x: dir * (x - dir * offset),
-                    v: a.v + s * (b.v - a.v),
-                });
-            }
-        }
-        let (last, last_x) = {
-            let i = fixes.len() - 1;
-            let x = if consistent {
-                dead[i] + smooth[i]
-            } else {
-                fixes[i].x
-            };
-            (fixes[i], x)
-        };
-        out.push(TrackPoint {
-            t: last.t,
-            x: dir * (last_x - dir * offset),
-            v: last.v,
-        });
-        // Enforce strictly increasing chainage (a standing train or noise can violate it).
-        let mut last_x: Option<f64> = None;
-        out.retain(|p| {
-            let keep = !last_x.is_some_and(|q| p.x <= q);
-            if keep {
-                last_x = Some(p.x);
-            }
-            keep
-        });
-        out
+        Some(TrackSpec {
+            fixes: pos[lo..hi].to_vec(),
+            dir: self.direction,
+            offset,
+            smoothing_s: w,
+            step_s: self.opts.track_step_s,
+            max_gap_s: self.opts.max_position_gap_s,
+        })
     }
 
     /// Drops positions and samples that no open or pending passage can need any more.
@@ -1214,9 +1346,7 @@ impl Assembler {
             if let Some(r) = s.runs.first_mut() {
                 let drop = ((keep_from - r.t0) * r.fs).floor();
                 if drop > 4096.0 {
-                    let drop = (drop as usize).min(r.samples.len());
-                    r.samples.drain(..drop);
-                    r.t0 += drop as f64 / r.fs;
+                    r.drop_front(drop as usize);
                 }
             }
             s.breaks.retain(|(t, _)| *t >= keep_from);
@@ -1230,6 +1360,117 @@ impl Assembler {
         }
         self.position_breaks.retain(|(_, b, _)| *b >= keep_pos_from);
     }
+}
+
+/// The sensor's chainage track over [t_a, t_b], densified to `spec.step_s`, with the
+/// chainage made increasing in time.
+///
+/// Position fixes carry jitter (GNSS, timestamp jitter: centimetres), which would smear
+/// short wavelengths in the distance domain, while the reported speed (tachometer) is
+/// smooth. So the track is dead reckoning — the integral of the reported speed, exact for
+/// piecewise-linear speed — corrected by the fixes: the residual fix − dead reckoning is
+/// averaged over ±`spec.smoothing_s` (it holds only slow drift, e.g. a worn-wheel scale
+/// error) and added back. Where the two disagree by more than 0.5 m (speeds not
+/// trustworthy) the fixes are used directly (cubic Hermite through them).
+fn densify_track(fixes: &[TrackPoint], t_a: f64, t_b: f64, spec: &TrackSpec) -> Vec<TrackPoint> {
+    let w = spec.smoothing_s;
+    let (dir, offset) = (spec.dir, spec.offset);
+    // Dead reckoning along the direction of travel and its residual against the fixes.
+    let mut dead = Vec::with_capacity(fixes.len());
+    let mut acc = fixes[0].x;
+    dead.push(acc);
+    for w2 in fixes.windows(2) {
+        acc += dir * 0.5 * (w2[0].v + w2[1].v) * (w2[1].t - w2[0].t);
+        dead.push(acc);
+    }
+    let resid: Vec<f64> = fixes.iter().zip(&dead).map(|(f, d)| f.x - d).collect();
+    let mut smooth = Vec::with_capacity(fixes.len());
+    let (mut j0, mut j1, mut sum) = (0usize, 0usize, 0.0);
+    for i in 0..fixes.len() {
+        while j1 < fixes.len() && fixes[j1].t <= fixes[i].t + w {
+            sum += resid[j1];
+            j1 += 1;
+        }
+        while fixes[j0].t < fixes[i].t - w {
+            sum -= resid[j0];
+            j0 += 1;
+        }
+        smooth.push(sum / (j1 - j0) as f64);
+    }
+    let consistent = resid.iter().zip(&smooth).all(|(r, s)| (r - s).abs() <= 0.5);
+    let step = spec.step_s;
+    // Sized once (growing a multi-megabyte track by doubling cost more than filling it):
+    // the points of the fix intervals the loop below keeps, and the last point.
+    let kept = |a: &TrackPoint, b: &TrackPoint| {
+        !(b.t - a.t <= 0.0 || b.t < t_a - step || a.t > t_b + step)
+    };
+    let capacity = fixes
+        .windows(2)
+        .filter(|w| kept(&w[0], &w[1]))
+        .map(|w| (((w[1].t - w[0].t) / step).ceil() as usize).max(1))
+        .fold(1usize, usize::saturating_add);
+    let mut out = Vec::with_capacity(capacity);
+    for i in 0..fixes.len() - 1 {
+        let (a, b) = (fixes[i], fixes[i + 1]);
+        let h = b.t - a.t;
+        if !kept(&a, &b) {
+            continue;
+        }
+        let n = ((h / step).ceil() as usize).max(1);
+        let (va, vb) = (dir * a.v, dir * b.v);
+        let gap = h > spec.max_gap_s;
+        for k in 0..n {
+            let s = k as f64 / n as f64;
+            let tau = s * h;
+            let x = if consistent {
+                // Speed linear over the step: position quadratic; residual linear.
+                dead[i]
+                    + va * tau
+                    + 0.5 * (vb - va) * tau * s
+                    + smooth[i]
+                    + s * (smooth[i + 1] - smooth[i])
+            } else if gap {
+                a.x + s * (b.x - a.x)
+            } else {
+                let (h00, h10, h01, h11) = (
+                    2.0 * s.powi(3) - 3.0 * s * s + 1.0,
+                    s.powi(3) - 2.0 * s * s + s,
+                    -2.0 * s.powi(3) + 3.0 * s * s,
+                    s.powi(3) - s * s,
+                );
+                h00 * a.x + h10 * h * va + h01 * b.x + h11 * h * vb
+            };
+            out.push(TrackPoint {
+                t: a.t + tau,
+                x: dir * (x - dir * offset),
+                v: a.v + s * (b.v - a.v),
+            });
+        }
+    }
+    let (last, last_x) = {
+        let i = fixes.len() - 1;
+        let x = if consistent {
+            dead[i] + smooth[i]
+        } else {
+            fixes[i].x
+        };
+        (fixes[i], x)
+    };
+    out.push(TrackPoint {
+        t: last.t,
+        x: dir * (last_x - dir * offset),
+        v: last.v,
+    });
+    // Enforce strictly increasing chainage (a standing train or noise can violate it).
+    let mut last_x: Option<f64> = None;
+    out.retain(|p| {
+        let keep = !last_x.is_some_and(|q| p.x <= q);
+        if keep {
+            last_x = Some(p.x);
+        }
+        keep
+    });
+    out
 }
 
 /// Index of the first NaN or infinite value in `x`: blocks of 64 checked without branches
@@ -1302,6 +1543,189 @@ mod tests {
             first_non_finite(&[f32::MAX, f32::MIN, f32::MIN_POSITIVE]),
             None
         );
+    }
+
+    /// A small deterministic generator for the tests below.
+    fn lcg(state: &mut u64) -> u64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        *state >> 33
+    }
+
+    /// A run's pieces and its finite stretches are those of the same samples held flat: random
+    /// chunk sizes, non-finite values at random places (some at chunk edges, some chunks all
+    /// non-finite), front drops, every range checked against a plain scan of the flat copy.
+    #[test]
+    fn run_pieces_and_finite_stretches_are_the_flat_ones() {
+        let mut seed = 7u64;
+        for case in 0..40 {
+            let mut flat: Vec<f32> = Vec::new();
+            let mut run: Option<Run> = None;
+            let mut dropped = 0usize;
+            for k in 0..(5 + case % 7) {
+                let n = 1 + (lcg(&mut seed) % 40) as usize;
+                let mut x: Vec<f32> = (0..n).map(|i| (flat.len() + i) as f32).collect();
+                match lcg(&mut seed) % 5 {
+                    0 => x.iter_mut().for_each(|v| *v = f32::NAN),
+                    1 => {
+                        let at = (lcg(&mut seed) as usize) % n;
+                        x[at] = f32::INFINITY;
+                        x[0] = f32::NAN;
+                    }
+                    2 => {
+                        let at = (lcg(&mut seed) as usize) % n;
+                        x[at] = f32::NEG_INFINITY;
+                        x[n - 1] = f32::NAN;
+                    }
+                    _ => {}
+                }
+                flat.extend_from_slice(&x);
+                let finite = x.iter().all(|v| v.is_finite());
+                let c = std::sync::Arc::new(ChunkSamples { samples: x, finite });
+                match &mut run {
+                    None => run = Some(Run::new(0.0, 1.0, c)),
+                    Some(r) => r.extend(c),
+                }
+                if k == 3 {
+                    let d = (lcg(&mut seed) % 30) as usize;
+                    let r = run.as_mut().unwrap();
+                    let d = d.min(r.len);
+                    r.drop_front(d);
+                    dropped += d;
+                }
+            }
+            let r = run.unwrap();
+            let live = &flat[dropped..];
+            assert_eq!(r.len, live.len());
+            assert_eq!(r.t0, dropped as f64);
+            for _ in 0..30 {
+                let i0 = (lcg(&mut seed) as usize) % (live.len() + 1);
+                let i1 = i0 + (lcg(&mut seed) as usize) % (live.len() - i0 + 1);
+                let pieces = r.pieces(i0, i1);
+                let joined: Vec<f32> = pieces.iter().flat_map(|p| p.samples().to_vec()).collect();
+                let want = &live[i0..i1];
+                assert_eq!(joined.len(), want.len(), "case {case} [{i0}, {i1})");
+                assert!(joined
+                    .iter()
+                    .zip(want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()));
+                // Plain scan for the maximal finite stretches.
+                let mut plain = Vec::new();
+                let mut start = None;
+                for (k, v) in want.iter().enumerate() {
+                    match (v.is_finite(), start) {
+                        (true, None) => start = Some(i0 + k),
+                        (false, Some(s)) => {
+                            plain.push((s, i0 + k));
+                            start = None;
+                        }
+                        _ => {}
+                    }
+                }
+                if let Some(s) = start {
+                    plain.push((s, i1));
+                }
+                let got = finite_stretches(&pieces, i0);
+                assert_eq!(got, plain, "case {case} [{i0}, {i1})");
+                for &(a, b) in &got {
+                    let cut: Vec<f32> = cut_pieces(&pieces, i0, a, b)
+                        .iter()
+                        .flat_map(|p| p.samples().to_vec())
+                        .collect();
+                    assert_eq!(cut, live[a..b].to_vec());
+                }
+            }
+        }
+    }
+
+    /// Passages whose materialisation is deferred and done on another thread are exactly the
+    /// passages of an assembler that materialises them itself: a shuttle over A and B with
+    /// non-finite samples (single values, at chunk edges, whole chunks), a lost chunk and a
+    /// sample-rate change, chunks taken by value on the deferring side.
+    #[test]
+    fn deferred_passages_materialised_elsewhere_are_the_assembled_ones() {
+        let (fs, chunk_s) = (1000.0, 0.1);
+        let mut eager = Assembler::new(line(), AssemblerOptions::default());
+        let mut lazy = Assembler::new(line(), AssemblerOptions::default());
+        lazy.defer_materialisation(true);
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        let lead = shuttle(20.0);
+        let mut k_pos = 0usize;
+        for ch in 0..450usize {
+            let t0 = ch as f64 * chunk_s;
+            let t1 = t0 + chunk_s;
+            while (k_pos as f64) / 50.0 <= t1 {
+                let t = k_pos as f64 / 50.0;
+                k_pos += 1;
+                let (x, v) = lead(t);
+                let p = TrackPosition {
+                    header: stamp(t),
+                    line_id: "t".into(),
+                    chainage_m: x,
+                    speed_mps: v,
+                };
+                let log = (t * 1e9) as u64 + 1_000_000_000;
+                want.extend(eager.push_position(log, &p));
+                got.extend(lazy.push_position(log, &p));
+            }
+            if ch == 200 {
+                continue; // lost chunk (t 20 s, in B on the way back): a gap
+            }
+            let rate = if ch >= 330 { 2.0 * fs } else { fs };
+            let n = (rate * chunk_s) as usize;
+            let mut samples: Vec<f32> = (0..n).map(|j| (ch * 1000 + j) as f32).collect();
+            match ch % 37 {
+                3 => samples[17] = f32::NAN,
+                5 => samples[0] = f32::INFINITY,
+                6 => samples[n - 1] = f32::NAN,
+                9 => samples.iter_mut().for_each(|v| *v = f32::NAN),
+                _ => {}
+            }
+            let c = ab1l(t0, 0, rate, samples);
+            let log = (t1 * 1e9) as u64 + 1_000_000_000;
+            want.extend(eager.push_accel(log, &c));
+            got.extend(lazy.push_accel_owned(log, c));
+        }
+        want.extend(eager.finish());
+        got.extend(lazy.finish());
+        assert!(want.len() >= 6, "{}", want.len());
+        assert!(want.iter().all(|p| p.deferred.is_none()));
+        assert!(got
+            .iter()
+            .all(|p| p.deferred.is_some() && p.segments.is_empty() && p.track.is_empty()));
+        let got = std::thread::spawn(move || {
+            got.into_iter()
+                .map(|mut p| {
+                    p.materialise();
+                    p
+                })
+                .collect::<Vec<_>>()
+        })
+        .join()
+        .unwrap();
+        assert_eq!(got.len(), want.len());
+        let mut split = 0;
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(
+                (g.section_idx, g.passage_idx, g.t_start, g.t_end),
+                (w.section_idx, w.passage_idx, w.t_start, w.t_end)
+            );
+            assert_eq!(g.segments, w.segments);
+            assert_eq!(g.track, w.track);
+            assert_eq!(g.mean_speed_mps, w.mean_speed_mps);
+            assert_eq!((g.complete, &g.issues), (w.complete, &w.issues));
+            assert!(g.deferred.is_none());
+            split += usize::from(w.segments.len() > 1);
+        }
+        // The damage reached the passages (the comparison covers the split cases).
+        assert!(split >= 3, "{split}");
+        assert!(want
+            .iter()
+            .any(|p| p.issues.iter().any(|i| i.contains("gap"))));
+        assert!(want
+            .iter()
+            .any(|p| p.issues.iter().any(|i| i.contains("sample rate changed"))));
     }
     use crate::config::{Libraries, Rail};
     use crate::msg::{Header, Time};
@@ -1562,6 +1986,7 @@ mod tests {
             decided_log_time_ns: 0,
             complete: true,
             issues: Vec::new(),
+            deferred: None,
         };
         let small: Vec<usize> = (1..=SamplePool::KEEP).collect();
         pool.give(&mut passage(&small));
