@@ -144,11 +144,16 @@ fn main() -> ExitCode {
             cache,
             mesh,
         } => {
-            let libs = match load_libs(cli.config.as_deref()) {
-                Ok(l) => l,
-                Err(code) => return code,
+            // The libraries are needed here only for the mode tables (the replay loads its own).
+            let modes = if modes == "auto" {
+                match load_libs(cli.config.as_deref()) {
+                    Ok(libs) => Some(libs),
+                    Err(code) => return code,
+                }
+            } else {
+                None
             };
-            let modes = (modes == "auto").then(|| {
+            let modes = modes.map(|libs| {
                 let mut m = corrmon::modes::ModesOptions::new(&libs);
                 m.variants[0].damping = damping;
                 if cache.is_some() {

@@ -72,7 +72,73 @@ pub struct AccelChunk {
     pub wheelset: u16,
     pub chainage_m: f64,
     pub sample_rate_hz: f64,
+    /// Decoded into a recycled buffer when there is one ([`sample_buffers`]).
+    #[serde(deserialize_with = "sample_buffers::deserialize")]
     pub samples: Vec<f32>,
+}
+
+/// Sample buffers of consumed chunks, reused by the chunks decoded next: a chunk decoded on
+/// one thread and dropped on another (the replay's reader and analysis workers) would
+/// otherwise take fresh memory, page faults included, for every chunk. Bounded in bytes.
+pub mod sample_buffers {
+    use serde::de::{Deserializer, SeqAccess, Visitor};
+    use std::sync::Mutex;
+
+    /// Samples' worth of capacity kept at most (16 MB).
+    const MAX_SAMPLES: usize = 4 << 20;
+
+    /// The spare buffers and their total capacity (samples).
+    static SPARE: Mutex<(Vec<Vec<f32>>, usize)> = Mutex::new((Vec::new(), 0));
+
+    /// Hands back the buffer of a consumed chunk.
+    pub fn give(v: Vec<f32>) {
+        if v.capacity() == 0 {
+            return;
+        }
+        if let Ok(mut s) = SPARE.lock() {
+            if s.1 + v.capacity() <= MAX_SAMPLES {
+                s.1 += v.capacity();
+                s.0.push(v);
+            }
+        }
+    }
+
+    /// An empty buffer with room for `n` samples: a spare one if there is one.
+    pub fn take(n: usize) -> Vec<f32> {
+        let spare = SPARE.lock().ok().and_then(|mut s| {
+            let v = s.0.pop()?;
+            s.1 -= v.capacity();
+            Some(v)
+        });
+        match spare {
+            Some(mut v) => {
+                v.clear();
+                v.reserve(n);
+                v
+            }
+            None => Vec::with_capacity(n),
+        }
+    }
+
+    /// `Vec<f32>`'s deserialization, into a buffer from [`take`].
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f32>, D::Error> {
+        struct Samples;
+        impl<'de> Visitor<'de> for Samples {
+            type Value = Vec<f32>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a sequence of float32")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f32>, A::Error> {
+                // A hint from a damaged length field must not reserve gigabytes.
+                let mut v = take(seq.size_hint().unwrap_or(0).min(1 << 20));
+                while let Some(x) = seq.next_element::<f32>()? {
+                    v.push(x);
+                }
+                Ok(v)
+            }
+        }
+        d.deserialize_seq(Samples)
+    }
 }
 
 impl AccelChunk {
@@ -347,5 +413,30 @@ mod tests {
         let bytes = encode(&msg).unwrap();
         assert!(decode::<AccelChunk>(&bytes[..bytes.len() - 3]).is_err());
         assert!(decode::<AccelChunk>(&bytes[..2]).is_err());
+    }
+
+    /// Chunks decoded into recycled buffers are exactly the encoded chunks (no samples of the
+    /// buffer's previous chunk, longer or shorter), and a sample count far beyond the bytes
+    /// present is an error, not a huge reservation.
+    #[test]
+    fn recycled_sample_buffers_decode_exactly() {
+        let chunk = |n: usize, base: f32| AccelChunk {
+            sensor_id: "s".into(),
+            sample_rate_hz: 20480.0,
+            samples: (0..n).map(|i| base + i as f32).collect(),
+            ..Default::default()
+        };
+        for (n, base) in [(2048, 1.0), (100, -5.0), (5000, 0.5), (0, 0.0), (2048, 7.0)] {
+            let want = chunk(n, base);
+            let got: AccelChunk = decode(&encode(&want).unwrap()).unwrap();
+            assert_eq!(got, want);
+            // Back to the spares with stale samples in it, for the next round.
+            sample_buffers::give(got.samples);
+        }
+        let mut bytes = encode(&chunk(4, 0.0)).unwrap();
+        // The sequence length is the u32 before the four samples at the end.
+        let at = bytes.len() - 4 * 4 - 4;
+        bytes[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(decode::<AccelChunk>(&bytes).is_err());
     }
 }

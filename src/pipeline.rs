@@ -250,6 +250,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     let pass_rx = std::sync::Mutex::new(pass_rx);
     // Messages go to the recorder in batches (a wake-up per message cost more than copying it).
     let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel::<Vec<ToRecord>>(16);
+    // The recorded batches come back, so their buffers serve the messages to come (freed on
+    // the recorder's thread, the reader would fault in fresh memory for every message).
+    let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<ToRecord>>();
     let mut rec_batch: Vec<ToRecord> = Vec::with_capacity(REC_BATCH);
     let mut analysed: Vec<Analysed> = Vec::new();
     let mut analysis_warnings: Vec<String> = Vec::new();
@@ -258,22 +261,25 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             let (accel_schema, position_schema) = (&accel_schema, &position_schema);
             scope.spawn(move || {
                 let mut first_error: Option<String> = None;
-                for r in rec_rx.iter().flatten() {
-                    let (type_name, schema) = if r.accel {
-                        (AccelChunk::TYPE_NAME, accel_schema)
-                    } else {
-                        (TrackPosition::TYPE_NAME, position_schema)
-                    };
-                    if let Err(e) = rec.write_raw(
-                        &r.topic,
-                        type_name,
-                        schema,
-                        r.log_time_ns,
-                        r.publish_time_ns,
-                        &r.raw,
-                    ) {
-                        first_error.get_or_insert(e.to_string());
+                for batch in rec_rx.iter() {
+                    for r in &batch {
+                        let (type_name, schema) = if r.accel {
+                            (AccelChunk::TYPE_NAME, accel_schema)
+                        } else {
+                            (TrackPosition::TYPE_NAME, position_schema)
+                        };
+                        if let Err(e) = rec.write_raw(
+                            &r.topic,
+                            type_name,
+                            schema,
+                            r.log_time_ns,
+                            r.publish_time_ns,
+                            &r.raw,
+                        ) {
+                            first_error.get_or_insert(e.to_string());
+                        }
                     }
+                    let _ = back_tx.send(batch);
                 }
                 (rec, first_error)
             })
@@ -367,8 +373,15 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                             raw: r.raw,
                         });
                         if rec_batch.len() == REC_BATCH {
-                            let full =
-                                std::mem::replace(&mut rec_batch, Vec::with_capacity(REC_BATCH));
+                            // An empty batch from those that came back, else a new one.
+                            let mut next = Vec::with_capacity(REC_BATCH);
+                            for mut done in back_rx.try_iter() {
+                                for r in done.drain(..) {
+                                    reader.recycle_raw(r.raw);
+                                }
+                                next = done;
+                            }
+                            let full = std::mem::replace(&mut rec_batch, next);
                             let _ = rec_tx.send(full);
                         }
                     }

@@ -508,7 +508,7 @@ impl McapFile {
 
     fn handle_record(&mut self, ctx: &mut Ctx, opcode: u8, data: &[u8], place: Place) {
         match opcode {
-            op::MESSAGE => self.handle_message(data, place),
+            op::MESSAGE => self.handle_message(ctx, data, place),
             op::SCHEMA => match mcap::parse_record(opcode, data) {
                 Ok(Record::Schema { header, .. }) => {
                     self.schemas
@@ -557,7 +557,7 @@ impl McapFile {
         }
     }
 
-    fn handle_message(&mut self, data: &[u8], place: Place) {
+    fn handle_message(&mut self, ctx: &mut Ctx, data: &[u8], place: Place) {
         if data.len() < MESSAGE_HEADER {
             return self.bad_record(place, format!("Message record of {} bytes", data.len()));
         }
@@ -592,7 +592,7 @@ impl McapFile {
                     publish_time_ns: publish_time,
                     topic: topic.clone(),
                     frame,
-                    raw: cdr.to_vec(),
+                    raw: ctx.raw_copy(cdr),
                 };
                 self.seq += 1;
                 self.heap.push(Reverse(Held {

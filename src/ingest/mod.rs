@@ -278,6 +278,8 @@ pub(crate) struct Ctx {
     pub topics: Topics,
     warned_topics: HashSet<String>,
     warnings: Vec<String>,
+    /// Buffers of consumed messages' `raw` bytes handed back ([`BagReader::recycle_raw`]).
+    raw_spare: Vec<Vec<u8>>,
 }
 
 impl Ctx {
@@ -304,7 +306,22 @@ impl Ctx {
     pub(crate) fn warn(&mut self, line: String) {
         self.warnings.push(line);
     }
+
+    /// A copy of `bytes` in a recycled buffer when there is one.
+    pub(crate) fn raw_copy(&mut self, bytes: &[u8]) -> Vec<u8> {
+        match self.raw_spare.pop() {
+            Some(mut v) => {
+                v.clear();
+                v.extend_from_slice(bytes);
+                v
+            }
+            None => bytes.to_vec(),
+        }
+    }
 }
+
+/// Recycled `raw` buffers kept at most.
+const RAW_SPARE_MAX: usize = 4096;
 
 /// Whether ROS type name `found` names `expected` (`pkg/msg/Type`): rosbag2 writes the full
 /// form, ROS 1 style writers (and `mcap_ros2`'s examples) the short `pkg/Type`; both are the
@@ -411,6 +428,7 @@ pub fn open_bag(path: &Path, topics: &Topics) -> Result<BagReader> {
         topics: topics.clone(),
         warned_topics: HashSet::new(),
         warnings: Vec::new(),
+        raw_spare: Vec::new(),
     };
     let mut reader = BagReader {
         ctx,
@@ -478,6 +496,15 @@ impl BagReader {
             .as_ref()
             .map(|(s, size)| s.bytes_done().min(*size));
         self.bytes_before_current + current.unwrap_or(0)
+    }
+
+    /// Hands back the `raw` buffer of a consumed message for the messages to come: a reader
+    /// whose consumer frees them on another thread would otherwise fault in fresh memory for
+    /// every message (the replay's recorder hands them back).
+    pub fn recycle_raw(&mut self, buf: Vec<u8>) {
+        if self.ctx.raw_spare.len() < RAW_SPARE_MAX && buf.capacity() > 0 {
+            self.ctx.raw_spare.push(buf);
+        }
     }
 
     /// Warnings since the last call, one line each, for the caller to log.
@@ -678,6 +705,40 @@ pub(crate) fn missing_split(path: &Path) -> IngestError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reading with every message's raw buffer handed back at once gives the same messages,
+    /// raw bytes included, as reading without (the demo bag: accelerometer chunks and
+    /// positions of different sizes share the recycled buffers).
+    #[test]
+    fn recycled_raw_buffers_hold_exactly_their_message() {
+        let bag = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/demo.mcap");
+        let topics = Topics::default();
+        let read = |recycle: bool| {
+            let mut r = open_bag(&bag, &topics).unwrap();
+            let mut out = Vec::new();
+            while let Some(item) = r.next_item() {
+                let mut m = item.unwrap();
+                if recycle {
+                    let raw = std::mem::take(&mut m.raw);
+                    out.push((m, raw.clone()));
+                    r.recycle_raw(raw);
+                } else {
+                    let raw = m.raw.clone();
+                    out.push((m, raw));
+                }
+            }
+            out
+        };
+        let (plain, recycled) = (read(false), read(true));
+        assert!(plain.len() > 1000, "{}", plain.len());
+        assert_eq!(plain.len(), recycled.len());
+        for ((a, raw_a), (b, raw_b)) in plain.iter().zip(&recycled) {
+            assert_eq!(raw_a, raw_b);
+            assert_eq!((a.log_time_ns, &a.topic), (b.log_time_ns, &b.topic));
+            // Debug text: a rail-less chunk's NaN chainage is not equal to itself.
+            assert!(format!("{:?}", a.frame) == format!("{:?}", b.frame));
+        }
+    }
 
     /// `corrmon_msgs/AccelChunk` (ROS 1 style, as `mcap_ros2` examples write) is the same
     /// interface as rosbag2's `corrmon_msgs/msg/AccelChunk`; another package or type is not.

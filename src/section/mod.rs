@@ -319,6 +319,12 @@ struct Piece {
     len: usize,
 }
 
+impl Drop for ChunkSamples {
+    fn drop(&mut self) {
+        crate::msg::sample_buffers::give(std::mem::take(&mut self.samples));
+    }
+}
+
 impl Piece {
     fn samples(&self) -> &[f32] {
         &self.chunk.samples[self.offset..self.offset + self.len]
