@@ -89,6 +89,17 @@ fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
 /// Messages per batch sent to the recorder thread.
 const REC_BATCH: usize = 64;
 
+/// Items per batch sent from the reading thread.
+const READ_BATCH: usize = 32;
+
+/// One item read from the bag (None: the end), with the reader's warnings raised while
+/// reading it and the bytes read so far.
+struct ReadItem {
+    item: Option<ingest::Result<ingest::Received>>,
+    warnings: Vec<String>,
+    bytes_done: u64,
+}
+
 /// A received message on its way into run.mcap.
 struct ToRecord {
     accel: bool,
@@ -352,9 +363,37 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                 })
             })
             .collect();
-        while let Some(item) = reader.next_item() {
-            match item {
-                Ok(r) => {
+        // Reading (file, decompression, CRC checks, CDR decoding) runs on a thread of its own,
+        // ahead of assembly: it is the longest stage, and the others wait for it. Items come
+        // in batches, each with the reader's warnings raised while producing it (the order of
+        // lines is that of a single-threaded read); the consumed messages' raw buffers go back.
+        let (item_tx, item_rx) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
+        let (raw_tx, raw_rx) = std::sync::mpsc::channel::<Vec<Vec<u8>>>();
+        let read_thread = scope.spawn(move || {
+            let mut batch = Vec::with_capacity(READ_BATCH);
+            loop {
+                let item = reader.next_item();
+                let end = item.is_none();
+                batch.push(ReadItem {
+                    item,
+                    warnings: reader.take_warnings(),
+                    bytes_done: reader.bytes_done(),
+                });
+                if end || batch.len() == READ_BATCH {
+                    for raw in raw_rx.try_iter().flatten() {
+                        reader.recycle_raw(raw);
+                    }
+                    let full = std::mem::replace(&mut batch, Vec::with_capacity(READ_BATCH));
+                    if item_tx.send(full).is_err() || end {
+                        break;
+                    }
+                }
+            }
+        });
+        let mut spare_raw: Vec<Vec<u8>> = Vec::with_capacity(REC_BATCH);
+        for read in item_rx.iter().flatten() {
+            match read.item {
+                Some(Ok(r)) => {
                     outcome.messages_read += 1;
                     let accel = matches!(r.frame, Frame::Accel(_));
                     let done = match r.frame {
@@ -376,31 +415,40 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                             // An empty batch from those that came back, else a new one.
                             let mut next = Vec::with_capacity(REC_BATCH);
                             for mut done in back_rx.try_iter() {
-                                for r in done.drain(..) {
-                                    reader.recycle_raw(r.raw);
-                                }
+                                spare_raw.extend(done.drain(..).map(|r| r.raw));
                                 next = done;
                             }
                             let full = std::mem::replace(&mut rec_batch, next);
                             let _ = rec_tx.send(full);
                         }
+                    } else {
+                        spare_raw.push(r.raw);
+                    }
+                    if spare_raw.len() >= REC_BATCH {
+                        let _ = raw_tx.send(std::mem::take(&mut spare_raw));
                     }
                 }
-                Err(e) => {
+                Some(Err(e)) => {
                     let line = e.to_string();
                     print(&bar, &format!("error: {line}"));
                     outcome.input_errors.push(line);
                 }
+                None => {}
             }
-            for w in reader
-                .take_warnings()
-                .into_iter()
-                .chain(assembler.take_warnings())
-            {
+            for w in read.warnings.into_iter().chain(assembler.take_warnings()) {
                 print(&bar, &format!("warning: {w}"));
                 outcome.warnings.push(w);
             }
-            bar.set_position(reader.bytes_done());
+            bar.set_position(read.bytes_done);
+        }
+        if let Err(panic) = read_thread.join() {
+            let line = format!(
+                "{}: internal error while reading ({}); reading stopped there",
+                opts.bag.display(),
+                panic_text(&*panic)
+            );
+            print(&bar, &format!("error: {line}"));
+            outcome.input_errors.push(line);
         }
         for p in assembler.finish() {
             let _ = pass_tx.send(p);
