@@ -351,7 +351,6 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         // The sample buffers go back to the assembler for the passages to come.
                         let samples_used = p.samples_used();
                         pool.give(&mut p);
-                        p.track = Vec::new();
                         out.push(Analysed {
                             passage: p,
                             samples_used,

@@ -288,6 +288,9 @@ impl Analyser {
         } else {
             None
         };
+        for r in resampled {
+            dsp::recycle_values(r);
+        }
         Ok((main, comb))
     }
 

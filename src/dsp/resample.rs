@@ -203,6 +203,7 @@ pub fn resample_to_distance<T: Sample>(
         times,
         decimated,
         phases,
+        spare_values,
     } = &mut scratch;
     empty_with_capacity(times, n_out);
     curve.invert_grid(k_first, dx, n_out, (x_lo, x_hi), (t_lo, t_hi), times);
@@ -222,7 +223,18 @@ pub fn resample_to_distance<T: Sample>(
     let dt_min = grid.dt_min();
     let ratio_max = grid.ratio_of(dt_min);
     let kernel = Kernel::cached(opts.half_width, opts.cutoff);
-    let mut values = Vec::with_capacity(n_out);
+    // The smallest spare output buffer that holds the grid, else a new one.
+    let fit = (0..spare_values.len())
+        .filter(|&i| spare_values[i].capacity() >= n_out)
+        .min_by_key(|&i| spare_values[i].capacity());
+    let mut values = match fit {
+        Some(i) => {
+            let mut v = spare_values.swap_remove(i);
+            v.clear();
+            v
+        }
+        None => Vec::with_capacity(n_out + n_out / 4),
+    };
     match Decimator::plan(ratio_max, opts.half_width, opts.cutoff) {
         Some(dec) => {
             dec.apply(samples, decimated, phases);
@@ -378,6 +390,22 @@ struct Scratch {
     decimated: Vec<f32>,
     /// The input split into its `factor` polyphase components, for the decimator.
     phases: Vec<f32>,
+    /// Output buffers handed back ([`recycle_values`]), for the next outputs.
+    spare_values: Vec<Vec<f32>>,
+}
+
+/// Spare output buffers kept per thread at most.
+const SPARE_VALUES: usize = 8;
+
+/// Hands back the `values` of a [`DistanceSignal`] that is no longer needed, for the next
+/// [`resample_to_distance`] on this thread (a fresh multi-megabyte output costs page faults).
+pub fn recycle_values(v: Vec<f32>) {
+    SCRATCH.with(|c| {
+        let mut s = c.borrow_mut();
+        if s.spare_values.len() < SPARE_VALUES && v.capacity() > 0 {
+            s.spare_values.push(v);
+        }
+    });
 }
 
 thread_local! {

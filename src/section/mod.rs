@@ -160,7 +160,7 @@ impl Passage {
             })
             .collect();
         let track = match &d.track {
-            Some(t) => densify_track(&t.fixes, self.t_start, self.t_end, t),
+            Some(t) => densify_track(&t.fixes, self.t_start, self.t_end, t, &d.pool),
             None => Vec::new(),
         };
         if let Some((length, min_span)) = d.span_check {
@@ -224,15 +224,28 @@ struct TrackSpec {
 /// fresh multi-megabyte buffer costs page faults comparable to the analysis of its samples.
 /// Cloning shares the pool (it may be handed to other threads).
 #[derive(Debug, Clone, Default)]
-pub struct SamplePool(std::sync::Arc<std::sync::Mutex<Vec<Vec<f32>>>>);
+pub struct SamplePool(
+    std::sync::Arc<std::sync::Mutex<Vec<Vec<f32>>>>,
+    /// Track buffers, likewise.
+    std::sync::Arc<std::sync::Mutex<Vec<Vec<TrackPoint>>>>,
+);
 
 impl SamplePool {
     /// Buffers kept at most (more are freed).
     const KEEP: usize = 16;
 
-    /// Takes back the sample buffers of a consumed passage (its segments are emptied). A full
-    /// pool keeps the larger buffers (a small one may never fit a passage again).
+    /// Takes back the sample and track buffers of a consumed passage (its segments and track
+    /// are emptied). A full pool keeps the larger sample buffers (a small one may never fit a
+    /// passage again).
     pub fn give(&self, passage: &mut Passage) {
+        let track = std::mem::take(&mut passage.track);
+        if track.capacity() > 0 {
+            if let Ok(mut tracks) = self.1.lock() {
+                if tracks.len() < Self::KEEP {
+                    tracks.push(track);
+                }
+            }
+        }
         let Ok(mut pool) = self.0.lock() else { return };
         for g in passage.segments.drain(..) {
             if g.samples.capacity() == 0 {
@@ -245,6 +258,18 @@ impl SamplePool {
                     pool[i] = g.samples;
                 }
             }
+        }
+    }
+
+    /// An empty track buffer for `n` points: a pooled one (grown if need be) or a new one.
+    fn take_track(&self, n: usize) -> Vec<TrackPoint> {
+        match self.1.lock().ok().and_then(|mut t| t.pop()) {
+            Some(mut v) => {
+                v.clear();
+                v.reserve(n);
+                v
+            }
+            None => Vec::with_capacity(n + n / 4),
         }
     }
 
@@ -262,7 +287,8 @@ impl SamplePool {
                 v.clear();
                 v
             }
-            None => Vec::with_capacity(n),
+            // Room to spare: the next passages, a little longer, fit in it.
+            None => Vec::with_capacity(n + n / 4),
         }
     }
 }
@@ -1378,7 +1404,13 @@ impl Assembler {
 /// averaged over ±`spec.smoothing_s` (it holds only slow drift, e.g. a worn-wheel scale
 /// error) and added back. Where the two disagree by more than 0.5 m (speeds not
 /// trustworthy) the fixes are used directly (cubic Hermite through them).
-fn densify_track(fixes: &[TrackPoint], t_a: f64, t_b: f64, spec: &TrackSpec) -> Vec<TrackPoint> {
+fn densify_track(
+    fixes: &[TrackPoint],
+    t_a: f64,
+    t_b: f64,
+    spec: &TrackSpec,
+    pool: &SamplePool,
+) -> Vec<TrackPoint> {
     let w = spec.smoothing_s;
     let (dir, offset) = (spec.dir, spec.offset);
     // Dead reckoning along the direction of travel and its residual against the fixes.
@@ -1415,7 +1447,7 @@ fn densify_track(fixes: &[TrackPoint], t_a: f64, t_b: f64, spec: &TrackSpec) -> 
         .filter(|w| kept(&w[0], &w[1]))
         .map(|w| (((w[1].t - w[0].t) / step).ceil() as usize).max(1))
         .fold(1usize, usize::saturating_add);
-    let mut out = Vec::with_capacity(capacity);
+    let mut out = pool.take_track(capacity);
     for i in 0..fixes.len() - 1 {
         let (a, b) = (fixes[i], fixes[i + 1]);
         let h = b.t - a.t;
