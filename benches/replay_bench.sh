@@ -7,7 +7,8 @@
 #   (c) `corrmon replay` (everything: CRC-checked ingest, CDR decode, passages, both spectra,
 #       peaks, roughness, signatures, judgement, run.mcap with inputs and outputs, JSONL),
 #   (d) `corrmon replay --no-record` (the same without writing run.mcap),
-# best of N runs each (Python: best of 2), and prints the ratios. Needs the venv of
+# best of N runs each (Python: best of 2), and prints the ratios; in brackets the median CPU
+# time (user + system) of the runs, steadier than wall time on a shared machine. Needs the venv of
 # tests/all.sh (.venv). Usage: bash benches/replay_bench.sh [N]
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -18,26 +19,33 @@ mkdir -p out/bench
 BAG=out/bench/three_minutes.mcap
 LINE=bags/demo_line.yaml
 [ -s "$BAG" ] || ./target/release/corrmon simulate --line "$LINE" --scenario tests/data/scenarios/three_minutes.yaml --out "$BAG" >/dev/null
-now() { date +%s.%N; }
-best() { # best wall time of $1 runs of the remaining command
-    local n=$1; shift; local b=
-    for _ in $(seq "$n"); do
-        local t0; t0=$(now); "$@" >/dev/null 2>&1; local t1; t1=$(now)
-        b=$(python3 -c "import sys; a=float(sys.argv[1]); c=float(sys.argv[2])-float(sys.argv[3]); print(c if a<0 or c<a else a)" "${b:--1}" "$t1" "$t0")
-    done
-    echo "$b"
+best() { # "best-wall median-cpu" (s) of $1 runs of the remaining command; CPU = user + system
+    local n=$1; shift
+    python3 - "$n" "$@" <<'PYEOF'
+import os, statistics, subprocess, sys, time
+n, cmd = int(sys.argv[1]), sys.argv[2:]
+walls, cpus = [], []
+for _ in range(n):
+    r0 = os.times()
+    t0 = time.perf_counter()
+    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+    walls.append(time.perf_counter() - t0)
+    r1 = os.times()
+    cpus.append(r1.children_user - r0.children_user + r1.children_system - r0.children_system)
+print(min(walls), statistics.median(cpus))
+PYEOF
 }
 dec=$(best "$N" ./target/release/examples/decompress_only "$BAG")
 rep=$(best "$N" ./target/release/corrmon replay "$BAG" --line "$LINE" --out out/bench/replay --quiet --modes off)
 norec=$(best "$N" ./target/release/corrmon replay "$BAG" --line "$LINE" --out out/bench/replay-norec --quiet --no-record --modes off)
 py=$(best 2 "$PY" benches/baseline_replay.py "$BAG" "$LINE")
 size=$(stat -c %s "$BAG")
-python3 - "$dec" "$rep" "$norec" "$py" "$size" <<'PYEOF'
+python3 - $dec $rep $norec $py "$size" <<'PYEOF'
 import sys
-dec, rep, norec, py, size = map(float, sys.argv[1:])
-print(f"bag: {size/1e6:.1f} MB, 180 s of 2 x 20.48 kHz")
-print(f"(b) decompress only        {dec:8.3f} s")
-print(f"(c) corrmon replay         {rep:8.3f} s   vs Python {py/rep:6.1f}x faster, {rep/dec:5.1f}x decompress")
-print(f"(d) replay without run.mcap{norec:8.3f} s   vs Python {py/norec:6.1f}x faster, {norec/dec:5.1f}x decompress")
-print(f"(a) Python baseline        {py:8.3f} s")
+dec, dec_cpu, rep, rep_cpu, norec, norec_cpu, py, py_cpu, size = map(float, sys.argv[1:])
+print(f"bag: {size/1e6:.1f} MB, 180 s of 2 x 20.48 kHz      best wall   (median CPU: user + system)")
+print(f"(b) decompress only        {dec:8.3f} s                                          ({dec_cpu:.3f} s)")
+print(f"(c) corrmon replay         {rep:8.3f} s   vs Python {py/rep:6.1f}x faster, {rep/dec:5.1f}x decompress ({rep_cpu:.3f} s)")
+print(f"(d) replay without run.mcap{norec:8.3f} s   vs Python {py/norec:6.1f}x faster, {norec/dec:5.1f}x decompress ({norec_cpu:.3f} s)")
+print(f"(a) Python baseline        {py:8.3f} s                                          ({py_cpu:.3f} s)")
 PYEOF
