@@ -104,7 +104,7 @@ pub mod sample_buffers {
     }
 
     /// An empty buffer with room for `n` samples: a spare one if there is one.
-    pub fn take(n: usize) -> Vec<f32> {
+    fn take(n: usize) -> Vec<f32> {
         let spare = SPARE.lock().ok().and_then(|mut s| {
             let v = s.0.pop()?;
             s.1 -= v.capacity();

@@ -1697,13 +1697,7 @@ mod tests {
                 let t = k_pos as f64 / 50.0;
                 k_pos += 1;
                 let (x, v) = lead(t);
-                let p = TrackPosition {
-                    header: stamp(t),
-                    line_id: "t".into(),
-                    chainage_m: x,
-                    speed_mps: v,
-                };
-                let log = (t * 1e9) as u64 + 1_000_000_000;
+                let (log, p) = fix(t, x, v);
                 want.extend(eager.push_position(log, &p));
                 got.extend(lazy.push_position(log, &p));
             }
@@ -1783,6 +1777,17 @@ mod tests {
         }
     }
 
+    /// A position fix at time `t` (s) and its log time (ns): received when stamped.
+    fn fix(t: f64, chainage_m: f64, speed_mps: f64) -> (u64, TrackPosition) {
+        let p = TrackPosition {
+            header: stamp(t),
+            line_id: "t".into(),
+            chainage_m,
+            speed_mps,
+        };
+        ((t * 1e9) as u64 + 1_000_000_000, p)
+    }
+
     /// Constant speed 10 m/s from chainage 50; sensor on wheelset 2 (offset 2.2 m for
     /// metro_b? the library says so) sampled at 1 kHz in 100-sample chunks.
     fn run(nan_at: Option<usize>, drop_chunk: Option<usize>) -> Vec<Passage> {
@@ -1798,13 +1803,8 @@ mod tests {
             // positions at 50 Hz up to the chunk's end
             while (k_pos as f64) * 0.02 <= t0 + 0.1 {
                 let t = k_pos as f64 * 0.02;
-                let p = TrackPosition {
-                    header: stamp(t),
-                    line_id: "t".into(),
-                    chainage_m: 50.0 + v * t,
-                    speed_mps: v,
-                };
-                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
+                let (log, p) = fix(t, 50.0 + v * t, v);
+                out.extend(a.push_position(log, &p));
                 k_pos += 1;
             }
             if Some(ch) == drop_chunk {
@@ -1934,13 +1934,8 @@ mod tests {
                     continue;
                 }
                 let (x, v) = lead(t);
-                let p = TrackPosition {
-                    header: stamp(t),
-                    line_id: "t".into(),
-                    chainage_m: x,
-                    speed_mps: v,
-                };
-                a.push_position((t * 1e9) as u64 + 1_000_000_000, &p)
+                let (log, p) = fix(t, x, v);
+                a.push_position(log, &p)
                     .into_iter()
                     .for_each(&mut on_passage);
             }
@@ -2308,13 +2303,8 @@ mod tests {
                 let (x, v) = lead(t);
                 // Deterministic ±1 cm jitter.
                 let jitter = 0.01 * ((k_pos as f64 * 12.9898).sin() * 43758.5453).fract();
-                let p = TrackPosition {
-                    header: stamp(t),
-                    line_id: "t".into(),
-                    chainage_m: x + jitter,
-                    speed_mps: v,
-                };
-                out.extend(a.push_position((t * 1e9) as u64 + 1_000_000_000, &p));
+                let (log, p) = fix(t, x + jitter, v);
+                out.extend(a.push_position(log, &p));
                 k_pos += 1;
             }
             let c = AccelChunk {
