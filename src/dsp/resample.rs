@@ -29,10 +29,13 @@
 //!    The sums run in single precision (the bags' samples are f32; other inputs are converted
 //!    first): rounding ≈ 1e-7 of the signal level.
 //!
-//!    The grid times come from a guess by the inverse Hermite cubic of the track interval and
-//!    one Newton step, checked against the tolerance (1e-13 of the chainage) and otherwise
-//!    refined by a bracketed Newton iteration; all grid points of a track interval at once
-//!    (vectorised), the interval redone point by point if any misses the tolerance.
+//!    The grid times come from a guess by the inverse Hermite cubic of the track interval.
+//!    Where an a-priori bound on the guess's error (the Hermite remainder of the inverse
+//!    function, from the interval's slopes; unit test `guess_error_bound_holds`) is within the
+//!    tolerance (1e-13 of the chainage), as on the 2 ms intervals of a running train, the guess
+//!    is the answer; otherwise one Newton step follows, checked against the tolerance and
+//!    otherwise refined by a bracketed Newton iteration. All grid points of a track interval
+//!    at once (vectorised), the interval redone point by point if any misses the tolerance.
 //!
 //! 3. Decimation first (anti-alias stage for slow trains). When every grid point is slower than
 //!    half the input rate (ρ_max = max 1/(fs·Δt_k) ≤ ½), the signal is first low-passed and
@@ -475,18 +478,55 @@ impl HermiteInverse {
         }
     }
 
+    /// The guess alone, s = H(r): the inverse Hermite cubic at r = rel/dc.
+    #[inline(always)]
+    fn guess(&self, r: f64) -> f64 {
+        let [b1, b2, b3] = self.b;
+        ((b3 * r + b2) * r + b1) * r
+    }
+
     /// (s, hit) for the chainage `rel` above c0 (r = rel/dc): hit when s lies in [0, 1] and
     /// the cubic's residual at s is within `tol` (NaN is a miss).
     #[inline(always)]
     fn solve(&self, r: f64, rel: f64, tol: f64) -> (f64, bool) {
-        let ([p1, p2, p3], [b1, b2, b3]) = (self.p, self.b);
-        let guess = ((b3 * r + b2) * r + b1) * r;
+        let [p1, p2, p3] = self.p;
+        let guess = self.guess(r);
         let f = ((p3 * guess + p2) * guess + p1) * guess - rel;
         let df = (3.0 * p3 * guess + 2.0 * p2) * guess + p1;
         let fast = guess - f / df;
         let res = ((p3 * fast + p2) * fast + p1) * fast - rel;
         (fast, (0.0..=1.0).contains(&fast) && res.abs() <= tol)
     }
+}
+
+/// A bound on the error of the inverse-Hermite guess of one track interval, in chainage: for
+/// every chainage of the interval, |c(H(r)) − c0 − rel| ≤ the bound (up to rounding), where H
+/// is the guess of [`HermiteInverse`] for the cubic of rise `dc` and end slopes `m0`, `m1`
+/// (chainage per interval). Infinite where the cubic's slope may vanish in the interval.
+///
+/// In normalised form C(s) = (c(s) − c0)/dc = q1·s + q2·s² + q3·s³ (C(1) = 1), the inverse
+/// S = C⁻¹ is interpolated by the cubic Hermite H through S and S′ at r = 0 and 1, so
+/// |S(r) − H(r)| ≤ max|S⁗|·r²(1 − r)²/4! ≤ max|S⁗|/384 (the Hermite remainder). With
+/// C⁗ = 0, S⁗ = (10·C″·C′·C‴ − 15·C″³)/C′⁷ evaluated at s = S(r); bounded by
+/// (10·A·V·|C‴| + 15·A³)/V_min⁷ with A = max|C″| (C″ is linear: its larger end), V and V_min
+/// bounds of C′ on [0, 1] (a quadratic: its Bernstein coefficients). An error δs in s is one
+/// of dc·C′·δs ≤ dc·V·δs in chainage.
+#[inline(always)]
+fn guess_error_bound(dc: f64, m0: f64, m1: f64) -> f64 {
+    let (q1, q1e) = (m0 / dc, m1 / dc);
+    let q2 = 3.0 - 2.0 * q1 - q1e;
+    let q3 = q1 + q1e - 2.0;
+    // C′(s) = q1 + 2·q2·s + 3·q3·s² lies between the least and the largest of its Bernstein
+    // coefficients q1, q1 + q2, q1e on [0, 1] (convex hull).
+    let b1 = q1 + q2;
+    let (v_min, v_max) = (q1.min(q1e).min(b1), q1.max(q1e).max(b1));
+    // (Also a NaN slope.)
+    if v_min.is_nan() || v_min <= 0.0 {
+        return f64::INFINITY;
+    }
+    let a = (2.0 * q2).abs().max((2.0 * q2 + 6.0 * q3).abs());
+    let s4 = (10.0 * a * v_max * (6.0 * q3).abs() + 15.0 * a * a * a) / v_min.powi(7);
+    dc * v_max * s4 / 384.0
 }
 
 /// The interpolated position track c(t), with its inverse.
@@ -571,7 +611,7 @@ impl TrackCurve {
     /// Times of the grid points x_i = k_first + i grid steps (clamped to `x_range`),
     /// i = 0 … n_out − 1, appended to `times` clamped to `t_range`: the same values as
     /// [`invert`](Self::invert) point by point. Per track interval, the fast path of `invert`
-    /// (inverse-Hermite guess, one Newton step) runs over all the interval's grid points with
+    /// (inverse-Hermite guess, proven or followed by one Newton step) runs over all the interval's grid points with
     /// the interval's constants hoisted and no early exit, so the loop vectorises; only if a
     /// point misses the tolerance is the interval redone point by point.
     fn invert_grid(
@@ -591,6 +631,10 @@ impl TrackCurve {
         };
         let grid_x = |i: usize| grid.x(i);
         let last = self.t.len() - 2;
+        let inv_dx = 1.0 / dx;
+        let start = times.len();
+        times.resize(start + n_out, 0.0);
+        let out = &mut times[start..];
         let mut seg = 0;
         let mut i = 0;
         while i < n_out {
@@ -604,7 +648,9 @@ impl TrackCurve {
             let end = if j == last {
                 n_out
             } else {
-                let mut e = ((c1 / dx - k_first).ceil().max(i as f64 + 1.0) as usize).min(n_out);
+                // A first guess (the loops below make it exact).
+                let mut e =
+                    ((c1 * inv_dx - k_first).ceil().max(i as f64 + 1.0) as usize).min(n_out);
                 while e > i + 1 && grid_x(e - 1) >= c1 {
                     e -= 1;
                 }
@@ -613,21 +659,17 @@ impl TrackCurve {
                 }
                 e
             };
-            let start = times.len();
-            times.resize(start + (end - i), 0.0);
             let run = Run {
                 k_first: k_first + i as f64,
                 dx,
                 x_lo,
                 x_hi,
             };
-            if !self.invert_run(j, &run, &mut times[start..]) {
-                for (k, t) in (i..end).zip(&mut times[start..]) {
-                    *t = self.invert(grid_x(k), &mut seg);
+            let part = &mut out[i..end];
+            if !self.invert_run(j, &run, (t_lo, t_hi), part) {
+                for (k, t) in (i..end).zip(part) {
+                    *t = self.invert(grid_x(k), &mut seg).clamp(t_lo, t_hi);
                 }
-            }
-            for t in &mut times[start..] {
-                *t = t.clamp(t_lo, t_hi);
             }
             i = end;
         }
@@ -637,24 +679,31 @@ impl TrackCurve {
     /// interval `j`, into `out` (one per point); false if it does not apply or a point misses
     /// the tolerance (then `out` holds garbage). Compiled for AVX2 and FMA where the processor
     /// has them (4 points per instruction).
-    fn invert_run(&self, j: usize, run: &Run, out: &mut [f64]) -> bool {
+    fn invert_run(&self, j: usize, run: &Run, t_range: (f64, f64), out: &mut [f64]) -> bool {
         #[cfg(target_arch = "x86_64")]
         if super::avx2_fma() {
             // SAFETY: the processor supports the features the function is compiled for
             // (checked just above).
-            return unsafe { self.invert_run_avx2(j, run, out) };
+            return unsafe { self.invert_run_avx2(j, run, t_range, out) };
         }
-        self.invert_run_portable(j, run, out)
+        self.invert_run_portable(j, run, t_range, out)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn invert_run_avx2(&self, j: usize, run: &Run, out: &mut [f64]) -> bool {
-        self.invert_run_portable(j, run, out)
+    fn invert_run_avx2(&self, j: usize, run: &Run, t_range: (f64, f64), out: &mut [f64]) -> bool {
+        self.invert_run_portable(j, run, t_range, out)
     }
 
+    /// As [`invert_run`](Self::invert_run), the times clamped to `t_range`.
     #[inline(always)]
-    fn invert_run_portable(&self, j: usize, run: &Run, out: &mut [f64]) -> bool {
+    fn invert_run_portable(
+        &self,
+        j: usize,
+        run: &Run,
+        (t_lo, t_hi): (f64, f64),
+        out: &mut [f64],
+    ) -> bool {
         let Some(d) = &self.d else { return false };
         let (c0, c1) = (self.c[j], self.c[j + 1]);
         let (t0, t1) = (self.t[j], self.t[j + 1]);
@@ -666,12 +715,24 @@ impl TrackCurve {
         let tol = 1e-13 * dc.max(c0.abs());
         let inverse = HermiteInverse::new(dc, m0, m1);
         let h = t1 - t0;
+        // Where the guess is proven within the tolerance (a running train: the bound is some
+        // 1e-14 of the interval's rise), it is the answer: no Newton step, no residual. The
+        // margin of 2 covers rounding in the guess and the bound (a few ulps of s).
+        if 2.0 * guess_error_bound(dc, m0, m1) <= tol {
+            let inv_dc = 1.0 / dc;
+            for (k, t) in out.iter_mut().enumerate() {
+                let rel = run.x(k).max(c0).min(c1) - c0;
+                let s = inverse.guess(rel * inv_dc).clamp(0.0, 1.0);
+                *t = (t0 + s * h).clamp(t_lo, t_hi);
+            }
+            return true;
+        }
         let mut bad = 0u32;
         for (k, t) in out.iter_mut().enumerate() {
             let rel = run.x(k).max(c0).min(c1) - c0;
             let (fast, hit) = inverse.solve(rel / dc, rel, tol);
             bad += u32::from(!hit);
-            *t = t0 + fast * h;
+            *t = (t0 + fast * h).clamp(t_lo, t_hi);
         }
         bad == 0
     }
@@ -1696,6 +1757,68 @@ mod tests {
             let t = curve.invert(x, &mut seg);
             assert!((curve.eval(t) - x).abs() < 1e-9, "x {x} t {t}");
         }
+    }
+
+    /// The a-priori bound of the inverse-Hermite guess holds (the guess is used without a
+    /// check where the bound is within the tolerance): on intervals from nearly uniform to a
+    /// slope ratio of 4, the largest residual of the guess over 2001 chainages of the interval
+    /// is at most the bound (plus rounding of a few ulps of the rise); on the 2 ms intervals of
+    /// a running train (slopes as PCHIP's, near the true speeds) the bound is within the
+    /// tolerance at chainage 1 km.
+    #[test]
+    fn guess_error_bound_holds() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut tight = 0;
+        for case in 0..400 {
+            let (dc, m0, m1) = if case % 4 == 0 {
+                // A 2 ms interval of a running train (3–40 m/s, ±2 m/s²) whose slopes are
+                // off the true speeds by up to 1e-6 (PCHIP's are off by O(h²)).
+                let (v, a, h) = (3.0 + 37.0 * uniform(), 4.0 * uniform() - 2.0, 0.002);
+                let e = |u: f64| 1.0 + 2e-6 * (u - 0.5);
+                let dc = v * h + 0.5 * a * h * h;
+                (dc, v * h * e(uniform()), (v + a * h) * h * e(uniform()))
+            } else {
+                // Slopes (chainage per interval) from 1/2 to 2 times the mean slope dc.
+                let dc = 0.001 + 0.1 * uniform();
+                let m = |u: f64| dc * (2.0 * (u - 0.5)).exp2();
+                (dc, m(uniform()), m(uniform()))
+            };
+            let bound = guess_error_bound(dc, m0, m1);
+            if !bound.is_finite() {
+                continue;
+            }
+            let inv = HermiteInverse::new(dc, m0, m1);
+            let [p1, p2, p3] = inv.p;
+            let mut worst = 0.0f64;
+            for i in 0..=2000 {
+                let rel = dc * i as f64 / 2000.0;
+                let s = inv.guess(rel / dc);
+                worst = worst.max((((p3 * s + p2) * s + p1) * s - rel).abs());
+            }
+            let rounding = 16.0 * f64::EPSILON * dc;
+            assert!(
+                worst <= bound + rounding,
+                "dc {dc} m0 {m0} m1 {m1}: residual {worst:e} above the bound {bound:e}"
+            );
+            if worst > 1e3 * rounding {
+                tight += 1;
+            }
+            if case % 4 == 0 {
+                // A running train at chainage 1 km: the guess is used unchecked.
+                let tol = 1e-13 * 1000.0;
+                assert!(2.0 * bound <= tol, "dc {dc} m0 {m0} m1 {m1}: {bound:e}");
+            }
+        }
+        assert!(
+            tight > 100,
+            "only {tight} intervals with a residual above rounding"
+        );
     }
 
     /// The batched grid inversion gives the point-by-point inverse, on a track that brakes
