@@ -609,11 +609,12 @@ impl TrackCurve {
     }
 
     /// Times of the grid points x_i = k_first + i grid steps (clamped to `x_range`),
-    /// i = 0 … n_out − 1, appended to `times` clamped to `t_range`: the same values as
-    /// [`invert`](Self::invert) point by point. Per track interval, the fast path of `invert`
-    /// (inverse-Hermite guess, proven or followed by one Newton step) runs over all the interval's grid points with
-    /// the interval's constants hoisted and no early exit, so the loop vectorises; only if a
-    /// point misses the tolerance is the interval redone point by point.
+    /// i = 0 … n_out − 1, appended to `times` clamped to `t_range`: the values of
+    /// [`invert`](Self::invert) point by point, within its tolerance. Per track interval, the
+    /// fast path (the inverse-Hermite guess, proven by the bound or followed by one Newton
+    /// step) runs over all the interval's grid points with the interval's constants hoisted
+    /// and no early exit, so the loop vectorises; only if a point misses the tolerance is the
+    /// interval redone point by point.
     fn invert_grid(
         &self,
         k_first: f64,
