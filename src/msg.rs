@@ -120,6 +120,11 @@ pub mod sample_buffers {
         }
     }
 
+    thread_local! {
+        /// Samples in the last sequence decoded on this thread.
+        static LAST_LEN: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
     /// `Vec<f32>`'s deserialization, into a buffer from [`take`].
     pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f32>, D::Error> {
         struct Samples;
@@ -129,11 +134,16 @@ pub mod sample_buffers {
                 f.write_str("a sequence of float32")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f32>, A::Error> {
-                // A hint from a damaged length field must not reserve gigabytes.
-                let mut v = take(seq.size_hint().unwrap_or(0).min(1 << 20));
+                // The CDR decoder gives no length hint: room for as many samples as the last
+                // chunk decoded on this thread had (chunks of a stream have one length), so
+                // that a new buffer is not grown by doubling. A hint from a damaged length
+                // field must not reserve gigabytes.
+                let hint = seq.size_hint().unwrap_or_else(|| LAST_LEN.get());
+                let mut v = take(hint.min(1 << 20));
                 while let Some(x) = seq.next_element::<f32>()? {
                     v.push(x);
                 }
+                LAST_LEN.set(v.len());
                 Ok(v)
             }
         }
