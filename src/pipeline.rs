@@ -86,6 +86,30 @@ fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "no message".into())
 }
 
+/// Nice increment of the analysis workers (see [`lower_priority`]).
+const WORKER_NICE: i32 = 5;
+
+/// Lowers the calling thread's scheduling priority by `inc` nice steps (Linux: nice values
+/// are per thread). The analysis workers run below the reading, assembling and recording
+/// threads: those feed everything else and keep the input flowing (on a live node, the DDS
+/// samples), while analysis can lag and catch up; on a busy machine the workers get what the
+/// pipeline's head leaves. Best effort: where the priority cannot be changed, nothing changes.
+fn lower_priority(inc: i32) {
+    #[cfg(target_os = "linux")]
+    // SAFETY: plain system calls on the calling thread (gettid cannot fail; setpriority's
+    // failure is ignored).
+    unsafe {
+        let tid = libc::gettid() as libc::id_t;
+        *libc::__errno_location() = 0;
+        let now = libc::getpriority(libc::PRIO_PROCESS, tid);
+        if *libc::__errno_location() == 0 {
+            let _ = libc::setpriority(libc::PRIO_PROCESS, tid, (now + inc).min(19));
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = inc;
+}
+
 /// Messages per batch sent to the recorder thread.
 const REC_BATCH: usize = 64;
 
@@ -300,6 +324,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                 let (pass_rx, line) = (&pass_rx, &line);
                 let pool = assembler.sample_pool();
                 scope.spawn(move || {
+                    lower_priority(WORKER_NICE);
                     let mut analyser = Analyser::new();
                     // While the reader gets to the end of the first section (the workers have
                     // nothing else to do then).
@@ -1138,4 +1163,34 @@ pub fn simulate_to_bag(
         size as f64 / 1e6,
         truth_path.display()
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The calling thread's nice value (Linux: per thread).
+    #[cfg(target_os = "linux")]
+    fn nice_of_this_thread() -> i32 {
+        // SAFETY: plain system calls on the calling thread.
+        unsafe { libc::getpriority(libc::PRIO_PROCESS, libc::gettid() as libc::id_t) }
+    }
+
+    /// Lowering a worker's priority changes that thread's nice value by the increment (up to
+    /// the lowest priority, 19), and only that thread's: the spawning thread keeps its own.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn lower_priority_is_per_thread() {
+        let before = nice_of_this_thread();
+        let (inside_before, inside_after) = std::thread::spawn(|| {
+            let b = nice_of_this_thread();
+            lower_priority(3);
+            (b, nice_of_this_thread())
+        })
+        .join()
+        .unwrap();
+        assert_eq!(inside_before, before);
+        assert_eq!(inside_after, (before + 3).min(19));
+        assert_eq!(nice_of_this_thread(), before);
+    }
 }
