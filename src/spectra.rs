@@ -530,7 +530,16 @@ pub fn wheel_comb_contrast(dist: &Psd, c_nominal: f64, band: (f64, f64)) -> Opti
         let (mut sum, mut count) = (0.0, 0usize);
         let mut k = (band.0 * c).ceil().max(1.0);
         let bins_per_order = 1.0 / (c * bw);
-        while k / c <= hi {
+        // The last order: the largest k with k / c <= hi (the division tested once per
+        // candidate, not once per order).
+        let mut k_last = (hi * c).floor();
+        while (k_last + 1.0) / c <= hi {
+            k_last += 1.0;
+        }
+        while k_last >= 1.0 && k_last / c > hi {
+            k_last -= 1.0;
+        }
+        while k <= k_last {
             let on = level(k * bins_per_order);
             let off = level((k + 0.5) * bins_per_order);
             if let (Some(on), Some(off)) = (on, off) {
