@@ -8,7 +8,7 @@
 //! `_pa`, `_kg_per_m3`, `_m4`); fastener and primary-suspension values are per rail seat and
 //! per axle box respectively.
 
-use super::{parse_yaml, ConfigError, Result};
+use super::{parse_yaml_from, ConfigError, Origin, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -469,7 +469,11 @@ pub struct VehicleLibrary {
 
 impl VehicleLibrary {
     pub fn parse(file: &str, text: &str) -> Result<VehicleLibrary> {
-        let vehicles: BTreeMap<String, Vehicle> = parse_yaml(file, text)?;
+        Self::parse_from(file, text, Origin::User)
+    }
+
+    pub(crate) fn parse_from(file: &str, text: &str, origin: Origin) -> Result<VehicleLibrary> {
+        let vehicles: BTreeMap<String, Vehicle> = parse_yaml_from(file, text, origin)?;
         for (k, v) in &vehicles {
             v.validate(file, k)?;
         }
@@ -485,7 +489,11 @@ pub struct TrackFormLibrary {
 
 impl TrackFormLibrary {
     pub fn parse(file: &str, text: &str) -> Result<TrackFormLibrary> {
-        let forms: BTreeMap<String, TrackForm> = parse_yaml(file, text)?;
+        Self::parse_from(file, text, Origin::User)
+    }
+
+    pub(crate) fn parse_from(file: &str, text: &str, origin: Origin) -> Result<TrackFormLibrary> {
+        let forms: BTreeMap<String, TrackForm> = parse_yaml_from(file, text, origin)?;
         for (k, v) in &forms {
             v.validate(file, k)?;
         }

@@ -55,10 +55,15 @@ pub struct Libraries {
 impl Libraries {
     /// The libraries compiled into the binary (copies of `config/*.yaml`).
     pub fn builtin() -> Result<Libraries> {
+        let b = Origin::Builtin;
         Ok(Libraries {
-            vehicles: VehicleLibrary::parse("config/vehicles.yaml", DEFAULT_VEHICLES)?,
-            track_forms: TrackFormLibrary::parse("config/track_forms.yaml", DEFAULT_TRACK_FORMS)?,
-            analysis: Analysis::parse("config/analysis.yaml", DEFAULT_ANALYSIS)?,
+            vehicles: VehicleLibrary::parse_from("config/vehicles.yaml", DEFAULT_VEHICLES, b)?,
+            track_forms: TrackFormLibrary::parse_from(
+                "config/track_forms.yaml",
+                DEFAULT_TRACK_FORMS,
+                b,
+            )?,
+            analysis: Analysis::parse_from("config/analysis.yaml", DEFAULT_ANALYSIS, b)?,
         })
     }
 
@@ -120,7 +125,28 @@ impl Libraries {
 /// value silently): the document is read as a `serde_yaml::Value` first, whose mappings
 /// reject a repeated key with its line and column.
 pub(crate) fn parse_yaml<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<T> {
-    serde_yaml::from_str::<serde_yaml::Value>(text).map_err(|e| yaml_error(file, e))?;
+    parse_yaml_from(file, text, Origin::User)
+}
+
+/// Where a document comes from, which decides whether it is checked for duplicate keys: a
+/// user's file always; the built-in copies compiled into the binary are checked once, by the
+/// unit test `builtin_copies_have_no_duplicate_keys` (they cannot change after the build), so
+/// that every run does not parse them twice (≈ 1.5 ms of a replay's single-threaded start).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Origin {
+    User,
+    Builtin,
+}
+
+/// [`parse_yaml`], with the duplicate-key pass only for [`Origin::User`].
+pub(crate) fn parse_yaml_from<T: serde::de::DeserializeOwned>(
+    file: &str,
+    text: &str,
+    origin: Origin,
+) -> Result<T> {
+    if origin == Origin::User {
+        serde_yaml::from_str::<serde_yaml::Value>(text).map_err(|e| yaml_error(file, e))?;
+    }
     serde_yaml::from_str(text).map_err(|e| yaml_error(file, e))
 }
 
@@ -310,6 +336,51 @@ mod tests {
         );
         // The same text without the repeat loads.
         assert!(library::TrackFormLibrary::parse("forms.yaml", forms).is_ok());
+    }
+
+    /// The built-in copies are parsed without the duplicate-key pass at run time: here they
+    /// pass it (and are the libraries the user-file path loads from the same text), and the
+    /// pass does catch a key repeated in one of them.
+    #[test]
+    fn builtin_copies_have_no_duplicate_keys() {
+        let copies = [
+            ("config/vehicles.yaml", DEFAULT_VEHICLES),
+            ("config/track_forms.yaml", DEFAULT_TRACK_FORMS),
+            ("config/analysis.yaml", DEFAULT_ANALYSIS),
+        ];
+        for (file, text) in copies {
+            if let Err(e) = parse_yaml::<serde_yaml::Value>(file, text) {
+                panic!("{e}");
+            }
+        }
+        let checked = Libraries {
+            vehicles: library::VehicleLibrary::parse("v", DEFAULT_VEHICLES).unwrap(),
+            track_forms: library::TrackFormLibrary::parse("t", DEFAULT_TRACK_FORMS).unwrap(),
+            analysis: Analysis::parse("a", DEFAULT_ANALYSIS).unwrap(),
+        };
+        let builtin = libs();
+        assert_eq!(
+            format!("{:?}", checked.vehicles),
+            format!("{:?}", builtin.vehicles)
+        );
+        assert_eq!(
+            format!("{:?}", checked.track_forms),
+            format!("{:?}", builtin.track_forms)
+        );
+        assert_eq!(
+            format!("{:?}", checked.analysis),
+            format!("{:?}", builtin.analysis)
+        );
+        // The pass is not vacuous on these texts: the first line repeated is refused.
+        let first = DEFAULT_ANALYSIS
+            .lines()
+            .find(|l| !l.starts_with('#') && !l.trim().is_empty() && !l.starts_with(' '))
+            .expect("a top-level key");
+        let doubled = format!("{first}\n{DEFAULT_ANALYSIS}");
+        let e = parse_yaml::<serde_yaml::Value>("a", &doubled)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("duplicate entry"), "{e}");
     }
 
     #[test]
