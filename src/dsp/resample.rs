@@ -31,7 +31,7 @@
 //!
 //!    The grid times come from a guess by the inverse Hermite cubic of the track interval.
 //!    Where an a-priori bound on the guess's error (the Hermite remainder of the inverse
-//!    function, from the interval's slopes; unit test `guess_error_bound_holds`) is within the
+//!    function, from the interval's cubic; unit test `guess_error_bound_holds`) is within the
 //!    tolerance (1e-13 of the chainage), as on the 2 ms intervals of a running train, the guess
 //!    is the answer; otherwise one Newton step follows, checked against the tolerance and
 //!    otherwise refined by a bracketed Newton iteration. All grid points of a track interval
@@ -485,6 +485,34 @@ impl HermiteInverse {
         ((b3 * r + b2) * r + b1) * r
     }
 
+    /// A bound on the error of the guess, in chainage: for every chainage of the interval,
+    /// |c(H(r)) − c0 − rel| ≤ the bound (up to rounding), H being [`guess`](Self::guess) for
+    /// the interval's cubic (rise `dc`, `inv_dc` = 1/dc). Infinite where the cubic's slope may
+    /// vanish in the interval.
+    ///
+    /// In normalised form C(s) = (c(s) − c0)/dc = q1·s + q2·s² + q3·s³ (q = p/dc, C(1) = 1),
+    /// the inverse S = C⁻¹ is interpolated by the cubic Hermite H through S and S′ at r = 0
+    /// and 1, so |S(r) − H(r)| ≤ max|S⁗|·r²(1 − r)²/4! ≤ max|S⁗|/384 (the Hermite remainder).
+    /// With C⁗ = 0, S⁗ = (10·C″·C′·C‴ − 15·C″³)/C′⁷ evaluated at s = S(r); bounded by
+    /// (10·A·V·|C‴| + 15·A³)/V_min⁷ with A = max|C″| (C″ is linear: its larger end), V and
+    /// V_min bounds of C′ on [0, 1] (a quadratic: its Bernstein coefficients). An error δs in
+    /// s is one of dc·C′·δs ≤ dc·V·δs in chainage.
+    #[inline(always)]
+    fn error_bound(&self, dc: f64, inv_dc: f64) -> f64 {
+        let [q1, q2, q3] = self.p.map(|p| p * inv_dc);
+        // C′(s) = q1 + 2·q2·s + 3·q3·s² lies between the least and the largest of its
+        // Bernstein coefficients q1, q1 + q2, C′(1) on [0, 1] (convex hull).
+        let (b1, q1e) = (q1 + q2, q1 + 2.0 * q2 + 3.0 * q3);
+        let (v_min, v_max) = (q1.min(q1e).min(b1), q1.max(q1e).max(b1));
+        // (Also a NaN slope.)
+        if v_min.is_nan() || v_min <= 0.0 {
+            return f64::INFINITY;
+        }
+        let a = (2.0 * q2).abs().max((2.0 * q2 + 6.0 * q3).abs());
+        let s4 = (10.0 * a * v_max * (6.0 * q3).abs() + 15.0 * a * a * a) / v_min.powi(7);
+        dc * v_max * s4 / 384.0
+    }
+
     /// (s, hit) for the chainage `rel` above c0 (r = rel/dc): hit when s lies in [0, 1] and
     /// the cubic's residual at s is within `tol` (NaN is a miss).
     #[inline(always)]
@@ -497,36 +525,6 @@ impl HermiteInverse {
         let res = ((p3 * fast + p2) * fast + p1) * fast - rel;
         (fast, (0.0..=1.0).contains(&fast) && res.abs() <= tol)
     }
-}
-
-/// A bound on the error of the inverse-Hermite guess of one track interval, in chainage: for
-/// every chainage of the interval, |c(H(r)) − c0 − rel| ≤ the bound (up to rounding), where H
-/// is the guess of [`HermiteInverse`] for the cubic of rise `dc` and end slopes `m0`, `m1`
-/// (chainage per interval). Infinite where the cubic's slope may vanish in the interval.
-///
-/// In normalised form C(s) = (c(s) − c0)/dc = q1·s + q2·s² + q3·s³ (C(1) = 1), the inverse
-/// S = C⁻¹ is interpolated by the cubic Hermite H through S and S′ at r = 0 and 1, so
-/// |S(r) − H(r)| ≤ max|S⁗|·r²(1 − r)²/4! ≤ max|S⁗|/384 (the Hermite remainder). With
-/// C⁗ = 0, S⁗ = (10·C″·C′·C‴ − 15·C″³)/C′⁷ evaluated at s = S(r); bounded by
-/// (10·A·V·|C‴| + 15·A³)/V_min⁷ with A = max|C″| (C″ is linear: its larger end), V and V_min
-/// bounds of C′ on [0, 1] (a quadratic: its Bernstein coefficients). An error δs in s is one
-/// of dc·C′·δs ≤ dc·V·δs in chainage.
-#[inline(always)]
-fn guess_error_bound(dc: f64, m0: f64, m1: f64) -> f64 {
-    let (q1, q1e) = (m0 / dc, m1 / dc);
-    let q2 = 3.0 - 2.0 * q1 - q1e;
-    let q3 = q1 + q1e - 2.0;
-    // C′(s) = q1 + 2·q2·s + 3·q3·s² lies between the least and the largest of its Bernstein
-    // coefficients q1, q1 + q2, q1e on [0, 1] (convex hull).
-    let b1 = q1 + q2;
-    let (v_min, v_max) = (q1.min(q1e).min(b1), q1.max(q1e).max(b1));
-    // (Also a NaN slope.)
-    if v_min.is_nan() || v_min <= 0.0 {
-        return f64::INFINITY;
-    }
-    let a = (2.0 * q2).abs().max((2.0 * q2 + 6.0 * q3).abs());
-    let s4 = (10.0 * a * v_max * (6.0 * q3).abs() + 15.0 * a * a * a) / v_min.powi(7);
-    dc * v_max * s4 / 384.0
 }
 
 /// The interpolated position track c(t), with its inverse.
@@ -719,8 +717,8 @@ impl TrackCurve {
         // Where the guess is proven within the tolerance (a running train: the bound is some
         // 1e-14 of the interval's rise), it is the answer: no Newton step, no residual. The
         // margin of 2 covers rounding in the guess and the bound (a few ulps of s).
-        if 2.0 * guess_error_bound(dc, m0, m1) <= tol {
-            let inv_dc = 1.0 / dc;
+        let inv_dc = 1.0 / dc;
+        if 2.0 * inverse.error_bound(dc, inv_dc) <= tol {
             for (k, t) in out.iter_mut().enumerate() {
                 let rel = run.x(k).max(c0).min(c1) - c0;
                 let s = inverse.guess(rel * inv_dc).clamp(0.0, 1.0);
@@ -1790,11 +1788,11 @@ mod tests {
                 let m = |u: f64| dc * (2.0 * (u - 0.5)).exp2();
                 (dc, m(uniform()), m(uniform()))
             };
-            let bound = guess_error_bound(dc, m0, m1);
+            let inv = HermiteInverse::new(dc, m0, m1);
+            let bound = inv.error_bound(dc, 1.0 / dc);
             if !bound.is_finite() {
                 continue;
             }
-            let inv = HermiteInverse::new(dc, m0, m1);
             let [p1, p2, p3] = inv.p;
             let mut worst = 0.0f64;
             for i in 0..=2000 {
