@@ -116,6 +116,65 @@ const REC_BATCH: usize = 64;
 /// Items per batch sent from the reading thread.
 const READ_BATCH: usize = 32;
 
+/// How long (log time, ns) a finished axle-box passage waits for the passages of the other
+/// sensors of its wheelset through the same section, to be analysed with them
+/// ([`Analyser::analyse_many`]: sampled together, they are resampled together). Their chunks
+/// arrive interleaved, so the last one ends within a chunk's duration; the results are the
+/// same whether they meet or not.
+const SIBLING_WAIT_NS: u64 = 1_000_000_000;
+
+/// What makes passages siblings: one passage of one section seen by axle-box sensors of one
+/// wheelset, over the same interval.
+type SiblingKey = (usize, u32, u16, u64, u64);
+
+fn sibling_key(p: &Passage) -> Option<SiblingKey> {
+    (p.sensor.location == Location::AxleBox).then(|| {
+        (
+            p.section_idx,
+            p.passage_idx,
+            p.sensor.wheelset,
+            p.t_start.to_bits(),
+            p.t_end.to_bits(),
+        )
+    })
+}
+
+/// Finished passages on their way to the analysis workers: axle-box passages wait (up to
+/// [`SIBLING_WAIT_NS`] of log time) for their siblings and go as one item.
+struct Dispatch {
+    tx: std::sync::mpsc::Sender<Vec<Passage>>,
+    waiting: Vec<(SiblingKey, u64, Vec<Passage>)>,
+}
+
+impl Dispatch {
+    fn push(&mut self, p: Passage) {
+        let Some(key) = sibling_key(&p) else {
+            let _ = self.tx.send(vec![p]);
+            return;
+        };
+        match self.waiting.iter_mut().find(|(k, _, _)| *k == key) {
+            Some((_, _, group)) => group.push(p),
+            None => {
+                let due = p.decided_log_time_ns.saturating_add(SIBLING_WAIT_NS);
+                self.waiting.push((key, due, vec![p]));
+            }
+        }
+    }
+
+    /// Sends the groups whose wait is over at log time `now_ns` (all with `u64::MAX`).
+    fn release(&mut self, now_ns: u64) {
+        let mut i = 0;
+        while i < self.waiting.len() {
+            if self.waiting[i].1 <= now_ns {
+                let (_, _, group) = self.waiting.remove(i);
+                let _ = self.tx.send(group);
+            } else {
+                i += 1;
+            }
+        }
+    }
+}
+
 /// One item read from the bag (None: the end), with the reader's warnings raised while
 /// reading it and the bytes read so far.
 struct ReadItem {
@@ -281,7 +340,11 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         .map(|n| n.get())
         .unwrap_or(1)
         .clamp(1, 4);
-    let (pass_tx, pass_rx) = std::sync::mpsc::channel::<Passage>();
+    let (pass_tx, pass_rx) = std::sync::mpsc::channel::<Vec<Passage>>();
+    let mut dispatch = Dispatch {
+        tx: pass_tx,
+        waiting: Vec::new(),
+    };
     let pass_rx = std::sync::Mutex::new(pass_rx);
     // Messages go to the recorder in batches (a wake-up per message cost more than copying it).
     let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel::<Vec<ToRecord>>(16);
@@ -333,55 +396,91 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                     let mut warnings = Vec::new();
                     loop {
                         let next = pass_rx.lock().map(|rx| rx.recv());
-                        let Ok(Ok(mut p)) = next else { break };
-                        let section = &line.sections[p.section_idx];
-                        let rail = section.rail_for_side(p.sensor.side);
-                        // Wheel-flat combs are looked for on axle-box sensors (the wheel above them).
-                        let circumference = (p.sensor.location == Location::AxleBox)
+                        let Ok(Ok(mut group)) = next else { break };
+                        let Some(first) = group.first() else { continue };
+                        let section = &line.sections[first.section_idx];
+                        // Wheel-flat combs are looked for on axle-box sensors (the wheel above
+                        // them).
+                        let circumference = (first.sensor.location == Location::AxleBox)
                             .then(|| line.vehicle.wheel_circumference_m());
                         // Wayside sensors: segments no longer than the bogie wheelbase.
-                        let cap = (p.sensor.location == Location::Rail)
+                        let cap = (first.sensor.location == Location::Rail)
                             .then(|| crate::spectra::rail_segment_cap_m(&line.vehicle))
                             .flatten();
+                        let settings = (&analysis.spectra, &analysis.roughness_limit[..]);
                         // A bug in the analysis of one passage must not take the others
                         // with it: the passage is reported as not analysed.
-                        let run = std::panic::AssertUnwindSafe(|| {
-                            // The samples are copied and the track densified here, not on
-                            // the reading thread.
-                            p.materialise();
-                            analyser.analyse(
-                                &p,
-                                &analysis.spectra,
-                                &analysis.roughness_limit,
-                                circumference,
-                                cap,
-                            )
-                        });
-                        let result = match std::panic::catch_unwind(run) {
-                            Ok(r) => r.map_err(|e| e.to_string()),
-                            Err(panic) => {
-                                analyser = Analyser::new();
-                                Err(format!(
-                                    "internal error in the analysis ({}); passage skipped",
-                                    panic_text(&*panic)
-                                ))
+                        let one = |analyser: &mut Analyser, p: &Passage| {
+                            let run = std::panic::AssertUnwindSafe(|| {
+                                analyser.analyse(p, settings.0, settings.1, circumference, cap)
+                            });
+                            match std::panic::catch_unwind(run) {
+                                Ok(r) => r.map_err(|e| e.to_string()),
+                                Err(panic) => {
+                                    *analyser = Analyser::new();
+                                    Err(format!(
+                                        "internal error in the analysis ({}); passage skipped",
+                                        panic_text(&*panic)
+                                    ))
+                                }
                             }
                         };
-                        if let Err(e) = &result {
-                            warnings.push(format!(
-                                "section {} passage {} sensor {}: not analysed: {e}",
-                                section.id, p.passage_idx, p.sensor.sensor_id
-                            ));
+                        // The samples are copied and the track densified here, not on the
+                        // reading thread.
+                        let materialised =
+                            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                                group.iter_mut().for_each(Passage::materialise)
+                            }));
+                        let results: Vec<Result<_, String>> = if let Err(panic) = materialised {
+                            let e = format!(
+                                "internal error in the analysis ({}); passage skipped",
+                                panic_text(&*panic)
+                            );
+                            group.iter().map(|_| Err(e.clone())).collect()
+                        } else if group.len() == 1 {
+                            vec![one(&mut analyser, &group[0])]
+                        } else {
+                            let refs: Vec<&Passage> = group.iter().collect();
+                            let run = std::panic::AssertUnwindSafe(|| {
+                                analyser.analyse_many(
+                                    &refs,
+                                    settings.0,
+                                    settings.1,
+                                    circumference,
+                                    cap,
+                                )
+                            });
+                            match std::panic::catch_unwind(run) {
+                                Ok(rs) => rs
+                                    .into_iter()
+                                    .map(|r| r.map_err(|e| e.to_string()))
+                                    .collect(),
+                                // One by one, so that only the passage at fault is lost.
+                                Err(_) => {
+                                    analyser = Analyser::new();
+                                    refs.iter().map(|p| one(&mut analyser, p)).collect()
+                                }
+                            }
+                        };
+                        for (mut p, result) in group.into_iter().zip(results) {
+                            let rail = section.rail_for_side(p.sensor.side);
+                            if let Err(e) = &result {
+                                warnings.push(format!(
+                                    "section {} passage {} sensor {}: not analysed: {e}",
+                                    section.id, p.passage_idx, p.sensor.sensor_id
+                                ));
+                            }
+                            // The sample buffers go back to the assembler for the passages to
+                            // come.
+                            let samples_used = p.samples_used();
+                            pool.give(&mut p);
+                            out.push(Analysed {
+                                passage: p,
+                                samples_used,
+                                rail,
+                                result,
+                            });
                         }
-                        // The sample buffers go back to the assembler for the passages to come.
-                        let samples_used = p.samples_used();
-                        pool.give(&mut p);
-                        out.push(Analysed {
-                            passage: p,
-                            samples_used,
-                            rail,
-                            result,
-                        });
                     }
                     (out, warnings)
                 })
@@ -425,8 +524,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         Frame::Position(p) => assembler.push_position(r.log_time_ns, &p),
                     };
                     for p in done {
-                        let _ = pass_tx.send(p);
+                        dispatch.push(p);
                     }
+                    dispatch.release(r.log_time_ns);
                     if rec_thread.is_some() {
                         rec_batch.push(ToRecord {
                             accel,
@@ -475,13 +575,14 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             outcome.input_errors.push(line);
         }
         for p in assembler.finish() {
-            let _ = pass_tx.send(p);
+            dispatch.push(p);
         }
+        dispatch.release(u64::MAX);
         for w in assembler.take_warnings() {
             print(&bar, &format!("warning: {w}"));
             outcome.warnings.push(w);
         }
-        drop(pass_tx);
+        drop(dispatch);
         if !rec_batch.is_empty() {
             let _ = rec_tx.send(std::mem::take(&mut rec_batch));
         }
@@ -1168,6 +1269,64 @@ pub fn simulate_to_bag(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn finished(section: usize, id: &str, wheelset: u16, rail: bool, decided_ns: u64) -> Passage {
+        let mut sensor = crate::section::SensorInfo::left_axle_box(id);
+        sensor.wheelset = wheelset;
+        if rail {
+            sensor.location = Location::Rail;
+            sensor.wheelset = 0;
+        }
+        Passage {
+            section_idx: section,
+            passage_idx: 0,
+            sensor,
+            t_start: 10.0 * section as f64,
+            t_end: 10.0 * section as f64 + 9.0,
+            segments: vec![],
+            track: vec![],
+            mean_speed_mps: 0.0,
+            decided_log_time_ns: decided_ns,
+            complete: true,
+            issues: vec![],
+            deferred: None,
+        }
+    }
+
+    /// Axle-box passages of one wheelset through one section wait for each other and go as
+    /// one item once their wait is over (log time, not wall time); other wheelsets, other
+    /// sections and wayside sensors go on their own, the wayside ones at once; nothing is
+    /// kept back at the end.
+    #[test]
+    fn siblings_are_dispatched_together() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let mut d = Dispatch {
+            tx,
+            waiting: Vec::new(),
+        };
+        let s = 1_000_000_000;
+        d.push(finished(1, "l", 1, false, 5 * s));
+        d.push(finished(1, "wayside", 0, true, 5 * s));
+        d.push(finished(1, "r", 1, false, 5 * s + 100));
+        d.push(finished(1, "l2", 2, false, 5 * s + 200));
+        d.release(5 * s + 300);
+        let ids = |g: Vec<Passage>| -> Vec<String> {
+            g.into_iter().map(|p| p.sensor.sensor_id).collect()
+        };
+        assert_eq!(ids(rx.try_recv().unwrap()), ["wayside"]);
+        assert!(
+            rx.try_recv().is_err(),
+            "siblings sent before their wait is over"
+        );
+        d.release(5 * s + SIBLING_WAIT_NS);
+        assert_eq!(ids(rx.try_recv().unwrap()), ["l", "r"]);
+        assert!(rx.try_recv().is_err());
+        d.push(finished(2, "l", 1, false, 20 * s));
+        d.release(u64::MAX);
+        assert_eq!(ids(rx.try_recv().unwrap()), ["l2"]);
+        assert_eq!(ids(rx.try_recv().unwrap()), ["l"]);
+        assert!(rx.try_recv().is_err() && d.waiting.is_empty());
+    }
 
     /// The calling thread's nice value (Linux: per thread).
     #[cfg(target_os = "linux")]

@@ -148,19 +148,92 @@ impl Analyser {
         wheel_circumference_m: Option<f64>,
         segment_cap_m: Option<f64>,
     ) -> Result<PassageSpectra, AnalysisError> {
+        self.analyse_resampled(
+            passage,
+            settings,
+            limits,
+            wheel_circumference_m,
+            segment_cap_m,
+            None,
+        )
+    }
+
+    /// [`analyse`](Self::analyse) of each passage, the same results, for passages of one kind
+    /// (the same `wheel_circumference_m` and `segment_cap_m`) that may have been sampled at the
+    /// same instants along the same track — the axle-box sensors of one wheelset in one
+    /// passage: where their segments start at the same time, at the same rate, with the same
+    /// number of samples, and their tracks over them are equal, those segments are resampled
+    /// together ([`dsp::resample_many_to_distance`]: grid times, kernel positions and bank rows
+    /// worked out once); the others alone.
+    pub fn analyse_many(
+        &mut self,
+        passages: &[&Passage],
+        settings: &SpectraSettings,
+        limits: &[RoughnessLimitBand],
+        wheel_circumference_m: Option<f64>,
+        segment_cap_m: Option<f64>,
+    ) -> Vec<Result<PassageSpectra, AnalysisError>> {
+        let mut pre: Vec<Option<Vec<Vec<f32>>>> = passages.iter().map(|_| None).collect();
+        // Groups of passages resampled together: each passage joins the first group whose
+        // first member it matches.
+        let usable: Vec<usize> = (0..passages.len())
+            .filter(|&i| check(passages[i], settings).is_ok())
+            .collect();
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for &i in &usable {
+            match groups
+                .iter_mut()
+                .find(|g| co_sampled(passages[g[0]], passages[i]))
+            {
+                Some(g) => g.push(i),
+                None => groups.push(vec![i]),
+            }
+        }
+        for g in groups.iter().filter(|g| g.len() > 1) {
+            let members: Vec<&Passage> = g.iter().map(|&i| passages[i]).collect();
+            // Any error: each resamples alone, so that each reports what it would alone.
+            if let Ok(per) = resample_together(&members, settings.distance_step_m) {
+                for (&i, r) in g.iter().zip(per) {
+                    pre[i] = Some(r);
+                }
+            }
+        }
+        passages
+            .iter()
+            .zip(pre)
+            .map(|(p, pre)| {
+                self.analyse_resampled(
+                    p,
+                    settings,
+                    limits,
+                    wheel_circumference_m,
+                    segment_cap_m,
+                    pre,
+                )
+            })
+            .collect()
+    }
+
+    /// [`analyse`](Self::analyse) with the passage's segments already resampled (`pre`, one
+    /// entry per segment that resampling kept) or not (None).
+    fn analyse_resampled(
+        &mut self,
+        passage: &Passage,
+        settings: &SpectraSettings,
+        limits: &[RoughnessLimitBand],
+        wheel_circumference_m: Option<f64>,
+        segment_cap_m: Option<f64>,
+        pre: Option<Vec<Vec<f32>>>,
+    ) -> Result<PassageSpectra, AnalysisError> {
+        check(passage, settings)?;
         let samples_used = passage.samples_used();
-        if samples_used < settings.min_samples {
-            return Err(AnalysisError::TooFewSamples {
-                samples: samples_used,
-                needed: settings.min_samples,
-            });
-        }
         let v = passage.mean_speed_mps;
-        if v.is_nan() || v <= 0.5 {
-            return Err(AnalysisError::NotMoving { speed_mps: v });
-        }
         let time_psd = self.time_psd(passage, settings)?;
-        let (distance_psd, comb_psd) = self.distance_psd(passage, settings, segment_cap_m)?;
+        let resampled = match pre {
+            Some(r) => r,
+            None => resample_segments(passage, settings.distance_step_m)?,
+        };
+        let (distance_psd, comb_psd) = self.distance_psd(resampled, settings, segment_cap_m)?;
         let speeds = SpeedProfile::from_track(&passage.track);
         let peaks = merge_peaks(
             time_psd.as_ref(),
@@ -230,36 +303,15 @@ impl Analyser {
         Ok(acc.finish())
     }
 
-    /// Resample each segment on a uniform chainage grid, then Welch as for time.
+    /// Welch, as for time, of the passage's segments resampled on the uniform chainage grid
+    /// ([`resample_segments`]); hands their buffers back when done.
     fn distance_psd(
         &mut self,
-        p: &Passage,
+        resampled: Vec<Vec<f32>>,
         s: &SpectraSettings,
         segment_cap_m: Option<f64>,
     ) -> Result<(Option<Psd>, Option<Psd>), AnalysisError> {
         let dx = s.distance_step_m;
-        let mut resampled: Vec<Vec<f32>> = Vec::new();
-        for g in &p.segments {
-            let track = track_over(&p.track, g.t0, g.t_end());
-            if track.len() < 2 {
-                continue;
-            }
-            let pts: Vec<dsp::TrackPoint> = track
-                .iter()
-                .map(|q| dsp::TrackPoint {
-                    time_s: q.t,
-                    chainage_m: q.x,
-                })
-                .collect();
-            let ropts = resample_options(dx);
-            match dsp::resample_to_distance(&g.samples, g.t0, g.sample_rate_hz, &pts, &ropts) {
-                Ok(r) => resampled.push(r.values),
-                Err(dsp::DspError::TooShort { .. }) | Err(dsp::DspError::NoOverlap { .. }) => {
-                    continue
-                }
-                Err(e) => return Err(e.into()),
-            }
-        }
         let longest = resampled.iter().map(|r| r.len()).max().unwrap_or(0);
         let (mut seg, mut overlap) = (s.distance_segment_len, s.distance_overlap);
         if let Some(cap) = segment_cap_m.map(|c| c / dx).filter(|c| *c >= 64.0) {
@@ -322,6 +374,98 @@ impl Analyser {
 enum Precision {
     Double,
     Single,
+}
+
+/// Why `p` cannot be analysed at all, if it cannot: too few samples, or not moving.
+fn check(p: &Passage, s: &SpectraSettings) -> Result<(), AnalysisError> {
+    let samples = p.samples_used();
+    if samples < s.min_samples {
+        return Err(AnalysisError::TooFewSamples {
+            samples,
+            needed: s.min_samples,
+        });
+    }
+    let v = p.mean_speed_mps;
+    if v.is_nan() || v <= 0.5 {
+        return Err(AnalysisError::NotMoving { speed_mps: v });
+    }
+    Ok(())
+}
+
+/// The passage's track over [t_a, t_b] as the resampler takes it.
+fn resample_track(track: &[TrackPoint], t_a: f64, t_b: f64) -> Vec<dsp::TrackPoint> {
+    track_over(track, t_a, t_b)
+        .iter()
+        .map(|q| dsp::TrackPoint {
+            time_s: q.t,
+            chainage_m: q.x,
+        })
+        .collect()
+}
+
+/// Each segment of `p` resampled on the chainage grid of step `dx` (m); segments too short
+/// for it, or without track, are left out.
+fn resample_segments(p: &Passage, dx: f64) -> Result<Vec<Vec<f32>>, AnalysisError> {
+    let ropts = resample_options(dx);
+    let mut resampled = Vec::new();
+    for g in &p.segments {
+        let pts = resample_track(&p.track, g.t0, g.t_end());
+        if pts.len() < 2 {
+            continue;
+        }
+        match dsp::resample_to_distance(&g.samples, g.t0, g.sample_rate_hz, &pts, &ropts) {
+            Ok(r) => resampled.push(r.values),
+            Err(dsp::DspError::TooShort { .. }) | Err(dsp::DspError::NoOverlap { .. }) => continue,
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Ok(resampled)
+}
+
+/// True when `a` and `b` were sampled at the same instants along the same track: segment by
+/// segment the same start, rate and number of samples, and equal track points over each.
+fn co_sampled(a: &Passage, b: &Passage) -> bool {
+    let same_points = |t0: f64, t1: f64| {
+        let (ta, tb) = (track_over(&a.track, t0, t1), track_over(&b.track, t0, t1));
+        ta.len() == tb.len() && ta.iter().zip(tb).all(|(p, q)| p.t == q.t && p.x == q.x)
+    };
+    a.segments.len() == b.segments.len()
+        && a.segments.iter().zip(&b.segments).all(|(g, h)| {
+            g.t0 == h.t0
+                && g.sample_rate_hz == h.sample_rate_hz
+                && g.samples.len() == h.samples.len()
+                && same_points(g.t0, g.t_end())
+        })
+}
+
+/// [`resample_segments`] of co-sampled passages ([`co_sampled`]), segment by segment all of
+/// them in one [`dsp::resample_many_to_distance`]: per passage what `resample_segments` gives.
+fn resample_together(members: &[&Passage], dx: f64) -> Result<Vec<Vec<Vec<f32>>>, dsp::DspError> {
+    let ropts = resample_options(dx);
+    let mut per: Vec<Vec<Vec<f32>>> = members.iter().map(|_| Vec::new()).collect();
+    let first = members[0];
+    for (k, g) in first.segments.iter().enumerate() {
+        let pts = resample_track(&first.track, g.t0, g.t_end());
+        if pts.len() < 2 {
+            continue;
+        }
+        let signals: Vec<&[f32]> = members.iter().map(|p| &p.segments[k].samples[..]).collect();
+        match dsp::resample_many_to_distance(&signals, g.t0, g.sample_rate_hz, &pts, &ropts) {
+            Ok(out) => {
+                for (v, d) in per.iter_mut().zip(out) {
+                    v.push(d.values);
+                }
+            }
+            Err(dsp::DspError::TooShort { .. }) | Err(dsp::DspError::NoOverlap { .. }) => {}
+            Err(e) => {
+                for r in per.into_iter().flatten() {
+                    dsp::recycle_values(r);
+                }
+                return Err(e);
+            }
+        }
+    }
+    Ok(per)
 }
 
 /// The configured segment length, or the largest power of two that fits a short passage
@@ -982,6 +1126,45 @@ mod tests {
         assert!(hump(260.0), "the smear's level at 260 Hz not recognised");
         // Off the smear (no speed there) nothing is a hump of it.
         assert_eq!(smear_hump(t, d, &speeds, 500.0, 20.0), None);
+    }
+
+    /// Passages analysed together are analysed as each is alone: two sensors sampled at the
+    /// same instants along the same braking track (resampled together), one sampled at other
+    /// instants (shifted by half a sample; alone), one too short (the same error) — every
+    /// spectrum, peak and band equal.
+    #[test]
+    fn passages_analysed_together_are_each_analysed_alone() {
+        let libs = Libraries::builtin().unwrap();
+        let (a, _) = passage_with(20.0, -1.0, 8.0, &[(0.050, 1.0)], &[(300.0, 0.7)]);
+        let (mut b, _) = passage_with(20.0, -1.0, 8.0, &[(0.071, 0.5)], &[(420.0, 0.3)]);
+        b.sensor.sensor_id = "b".into();
+        b.sensor.side = Side::Right;
+        let mut c = b.clone();
+        c.segments[0].t0 += 0.5 / 20480.0;
+        let mut short = a.clone();
+        short.segments[0].samples.truncate(1000);
+        assert!(co_sampled(&a, &b) && !co_sampled(&a, &c));
+        assert_ne!(a.segments[0].samples, b.segments[0].samples);
+        let all = [&a, &b, &c, &short];
+        let (s, l) = (&libs.analysis.spectra, &libs.analysis.roughness_limit);
+        let together = Analyser::new().analyse_many(&all, s, l, Some(2.6), None);
+        assert_eq!(together.len(), all.len());
+        for (p, t) in all.iter().zip(&together) {
+            let alone = Analyser::new().analyse(p, s, l, Some(2.6), None);
+            match (alone, t) {
+                (Ok(x), Ok(y)) => {
+                    assert!(x.distance_psd.is_some() && x.time_psd.is_some());
+                    assert_eq!(x.time_psd, y.time_psd);
+                    assert_eq!(x.distance_psd, y.distance_psd);
+                    assert_eq!(x.peaks, y.peaks);
+                    assert_eq!(x.roughness, y.roughness);
+                    assert_eq!(x.roughness_excess_db, y.roughness_excess_db);
+                }
+                (Err(x), Err(y)) => assert_eq!(x.to_string(), y.to_string()),
+                (x, y) => panic!("alone {:?}, together {:?}", x.is_ok(), y.is_ok()),
+            }
+        }
+        assert!(together[3].is_err());
     }
 
     /// The passage analysed with the built-in settings.

@@ -19,8 +19,8 @@ pub use peaks::{
     find_peaks, prominence_at, Peak, PeakOptions, GUARD_BINS, MERGE_BINS, MIN_SIDE_BINS,
 };
 pub use resample::{
-    prepare_kernel, recycle_values, resample_to_distance, DistanceSignal, ResampleOptions, Sample,
-    TrackInterp, TrackPoint,
+    prepare_kernel, recycle_values, resample_many_to_distance, resample_to_distance,
+    DistanceSignal, ResampleOptions, Sample, TrackInterp, TrackPoint,
 };
 pub use roughness::{
     roughness_excess_db, roughness_levels, ONE_THIRD_OCTAVE_CENTRES_CM, ROUGHNESS_REFERENCE_M,

@@ -154,20 +154,49 @@ pub fn resample_to_distance<T: Sample>(
     track: &[TrackPoint],
     opts: &ResampleOptions,
 ) -> Result<DistanceSignal> {
+    let mut out = resample_many_to_distance(&[samples], t0_s, sample_rate_hz, track, opts)?;
+    Ok(out.pop().expect("one signal in, one out"))
+}
+
+/// [`resample_to_distance`] of several signals taken at the same instants (the same `t0_s`,
+/// rate and length; e.g. the sensors of one wheelset) along the same `track`: each output is
+/// bit for bit the one [`resample_to_distance`] gives for its signal, but the grid times, the
+/// kernel positions and bandwidths, and the filter-bank rows are worked out once for all of
+/// them (the rows, read for the first signal, are still in cache for the others).
+///
+/// Errors: as [`resample_to_distance`] for any of the signals, and signals of unequal
+/// lengths ([`DspError::BadOption`] `signal length`).
+pub fn resample_many_to_distance<T: Sample>(
+    signals: &[&[T]],
+    t0_s: f64,
+    sample_rate_hz: f64,
+    track: &[TrackPoint],
+    opts: &ResampleOptions,
+) -> Result<Vec<DistanceSignal>> {
     validate(t0_s, sample_rate_hz, opts)?;
-    if samples.len() < 2 {
+    let len = signals.first().map_or(0, |s| s.len());
+    if let Some(s) = signals.iter().find(|s| s.len() != len) {
+        return Err(DspError::BadOption {
+            name: "signal length",
+            value: s.len() as f64,
+            expected: "the length of the first signal (signals resampled together)",
+        });
+    }
+    if len < 2 {
         return Err(DspError::TooShort {
             what: "resample signal",
-            len: samples.len(),
+            len,
             needed: 2,
         });
     }
-    check_finite("resample signal", samples)?;
+    for s in signals {
+        check_finite("resample signal", s)?;
+    }
     let curve = TrackCurve::new(track, opts.track_interp)?;
-    let samples = T::as_f32(samples);
-    let samples = &samples[..];
+    let converted: Vec<std::borrow::Cow<'_, [f32]>> =
+        signals.iter().map(|s| T::as_f32(s)).collect();
 
-    let signal_end_s = t0_s + (samples.len() - 1) as f64 / sample_rate_hz;
+    let signal_end_s = t0_s + (len - 1) as f64 / sample_rate_hz;
     let t_lo = t0_s.max(curve.t[0]);
     let t_hi = signal_end_s.min(curve.t[curve.t.len() - 1]);
     // Both ends are finite (validated above).
@@ -226,33 +255,49 @@ pub fn resample_to_distance<T: Sample>(
     let dt_min = grid.dt_min();
     let ratio_max = grid.ratio_of(dt_min);
     let kernel = Kernel::cached(opts.half_width, opts.cutoff);
-    // The smallest spare output buffer that holds the grid, else a new one.
-    let fit = (0..spare_values.len())
-        .filter(|&i| spare_values[i].capacity() >= n_out)
-        .min_by_key(|&i| spare_values[i].capacity());
-    let mut values = match fit {
-        Some(i) => {
-            let mut v = spare_values.swap_remove(i);
-            v.clear();
-            v
-        }
-        None => Vec::with_capacity(n_out + n_out / 4),
-    };
+    // Per signal the smallest spare output buffer that holds the grid, else a new one.
+    let mut values: Vec<Vec<f32>> = (0..signals.len())
+        .map(|_| {
+            let fit = (0..spare_values.len())
+                .filter(|&i| spare_values[i].capacity() >= n_out)
+                .min_by_key(|&i| spare_values[i].capacity());
+            match fit {
+                Some(i) => {
+                    let mut v = spare_values.swap_remove(i);
+                    v.clear();
+                    v
+                }
+                None => Vec::with_capacity(n_out + n_out / 4),
+            }
+        })
+        .collect();
     match Decimator::plan(ratio_max, opts.half_width, opts.cutoff) {
         Some(dec) => {
-            dec.apply(samples, decimated, phases);
+            if decimated.len() < signals.len() {
+                decimated.resize_with(signals.len(), Vec::new);
+            }
+            for (x, y) in converted.iter().zip(decimated.iter_mut()) {
+                dec.apply(x, y, phases);
+            }
             grid.factor = dec.factor as f64;
             grid.rate = sample_rate_hz / grid.factor;
-            interpolate(&kernel, decimated, &grid, &mut values);
+            let xs: Vec<&[f32]> = decimated[..signals.len()].iter().map(|d| &d[..]).collect();
+            interpolate(&kernel, &xs, &grid, &mut values);
         }
-        None => interpolate(&kernel, samples, &grid, &mut values),
+        None => {
+            let xs: Vec<&[f32]> = converted.iter().map(|c| &c[..]).collect();
+            interpolate(&kernel, &xs, &grid, &mut values);
+        }
     }
     SCRATCH.with(|c| *c.borrow_mut() = scratch);
-    Ok(DistanceSignal {
-        x0_m: k_first * dx,
-        dx_m: dx,
-        values,
-    })
+    Ok(values
+        .into_iter()
+        .map(|values| DistanceSignal {
+            x0_m: k_first * dx,
+            dx_m: dx,
+            values,
+        })
+        .collect())
 }
 
 /// The grid points as the kernel sees them: point i's fractional index into the (possibly
@@ -389,8 +434,8 @@ impl Sample for f64 {
 struct Scratch {
     /// Time of every grid point (s).
     times: Vec<f64>,
-    /// The decimated signal, when the signal is decimated first.
-    decimated: Vec<f32>,
+    /// The decimated signals, when the signals are decimated first.
+    decimated: Vec<Vec<f32>>,
     /// The input split into its `factor` polyphase components, for the decimator.
     phases: Vec<f32>,
     /// Output buffers handed back ([`recycle_values`]), for the next outputs.
@@ -1056,10 +1101,12 @@ impl Bank {
     }
 
     /// [`eval`](Self::eval) at eight positions at once (the same values, bit for bit); `None`
-    /// if any of them is not interior.
+    /// if any of them is not interior. The interpolation runs its two steps (`args8` once for
+    /// all signals, then `lerp_dot8` per signal); this is their composition, as tested.
     ///
     /// # Safety
     /// As [`LerpDot::lerp_dot`] for `D`.
+    #[cfg(test)]
     #[inline(always)]
     unsafe fn eval8<D: LerpDot>(&self, x: &[f32], us: &[f64; 8]) -> Option<[f32; 8]> {
         // SAFETY: the caller's guarantee is the one `args8` needs.
@@ -1321,45 +1368,65 @@ fn lerp_dot(a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32 {
     (quad[0] + quad[2]) + (quad[1] + quad[3])
 }
 
-/// Evaluates the kernel at every (fractional sample index, bandwidth ratio) of `points` into
-/// `out`: through the bank of the ratio rounded down to the bank grid in the interior, through
-/// [`Kernel::eval`] at the exact ratio near the ends and where the kernel is too wide.
+/// Evaluates the kernel at every (fractional sample index, bandwidth ratio) of `points` over
+/// each signal of `xs` (all of one length) into its `outs` entry: through the bank of the ratio
+/// rounded down to the bank grid in the interior, through [`Kernel::eval`] at the exact ratio
+/// near the ends and where the kernel is too wide. Positions, ratios, bank choice and bank
+/// rows are found once per point for all the signals; each signal's values are those it gets
+/// alone.
 ///
 /// On x86-64 processors with AVX2 and FMA (detected at run time) the same code is compiled for
 /// those instructions: the bank's dot products then take 8 taps per instruction.
-fn interpolate(kernel: &Kernel, x: &[f32], points: &GridPoints<'_>, out: &mut Vec<f32>) {
+fn interpolate(kernel: &Kernel, xs: &[&[f32]], points: &GridPoints<'_>, outs: &mut [Vec<f32>]) {
+    assert!(
+        outs.len() == xs.len() && xs.iter().all(|x| x.len() == xs[0].len()),
+        "one output per signal, signals of one length"
+    );
     #[cfg(target_arch = "x86_64")]
     if super::avx2_fma() {
         // SAFETY: the processor supports the features the function is compiled for (checked
         // just above).
-        unsafe { interpolate_avx2(kernel, x, points, out) };
+        unsafe { interpolate_avx2(kernel, xs, points, outs) };
         return;
     }
-    interpolate_portable(kernel, x, points, out);
+    interpolate_portable(kernel, xs, points, outs);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn interpolate_avx2(kernel: &Kernel, x: &[f32], points: &GridPoints<'_>, out: &mut Vec<f32>) {
+fn interpolate_avx2(
+    kernel: &Kernel,
+    xs: &[&[f32]],
+    points: &GridPoints<'_>,
+    outs: &mut [Vec<f32>],
+) {
     // SAFETY: this function runs only where the processor has AVX2 and FMA (it is compiled
     // for them and called after the check in `interpolate`).
-    unsafe { interpolate_with::<Avx2Dot>(kernel, x, points, out) };
+    unsafe { interpolate_with::<Avx2Dot>(kernel, xs, points, outs) };
 }
 
-fn interpolate_portable(kernel: &Kernel, x: &[f32], points: &GridPoints<'_>, out: &mut Vec<f32>) {
+fn interpolate_portable(
+    kernel: &Kernel,
+    xs: &[&[f32]],
+    points: &GridPoints<'_>,
+    outs: &mut [Vec<f32>],
+) {
     // SAFETY: `PortableDot` needs no processor feature.
-    unsafe { interpolate_with::<PortableDot>(kernel, x, points, out) };
+    unsafe { interpolate_with::<PortableDot>(kernel, xs, points, outs) };
 }
 
 /// # Safety
-/// As [`LerpDot::lerp_dot`] for `D`.
+/// As [`LerpDot::lerp_dot`] for `D`; every signal of `xs` has the length of the first.
 #[inline(always)]
 unsafe fn interpolate_with<D: LerpDot>(
     kernel: &Kernel,
-    x: &[f32],
+    xs: &[&[f32]],
     points: &GridPoints<'_>,
-    out: &mut Vec<f32>,
+    outs: &mut [Vec<f32>],
 ) {
+    let Some(x_len) = xs.first().map(|x| x.len()) else {
+        return;
+    };
     let mut cur = BankCursor {
         lo: f64::INFINITY,
         hi: f64::NEG_INFINITY,
@@ -1371,7 +1438,7 @@ unsafe fn interpolate_with<D: LerpDot>(
         if i == 0 || i + 8 >= n {
             let (u, r) = points.at(i);
             // SAFETY: the caller's guarantee is the one `one` needs.
-            unsafe { cur.one::<D>(kernel, x, u, r, out) };
+            unsafe { cur.one::<D>(kernel, xs, u, r, outs) };
             i += 1;
             continue;
         }
@@ -1379,19 +1446,22 @@ unsafe fn interpolate_with<D: LerpDot>(
         i += 8;
         // Eight interior points of the current bank at once (the usual case), else one by one.
         if rs.iter().all(|&r| r >= cur.lo && r < cur.hi) {
-            // SAFETY: the caller's guarantee is the one `eval8` needs.
-            if let Some(v) = cur
-                .bank
-                .as_ref()
-                .and_then(|b| unsafe { b.eval8::<D>(x, &us) })
-            {
-                out.extend_from_slice(&v);
-                continue;
+            if let Some(bank) = cur.bank.as_ref() {
+                // SAFETY: the caller's guarantee is the one `args8` needs.
+                if let Some(args) = unsafe { D::args8(bank, x_len, &us) } {
+                    for (x, out) in xs.iter().zip(outs.iter_mut()) {
+                        // SAFETY: the caller's guarantee is the one `lerp_dot8` needs; `args`
+                        // is from `args8` of this bank and a signal of `x_len` samples, the
+                        // length of every signal of `xs`.
+                        out.extend_from_slice(&unsafe { D::lerp_dot8(bank, x, &args) });
+                    }
+                    continue;
+                }
             }
         }
         for (&u, &r) in us.iter().zip(&rs) {
             // SAFETY: as above.
-            unsafe { cur.one::<D>(kernel, x, u, r, out) };
+            unsafe { cur.one::<D>(kernel, xs, u, r, outs) };
         }
     }
 }
@@ -1405,8 +1475,8 @@ struct BankCursor {
 }
 
 impl BankCursor {
-    /// One output: through the bank of `ratio`'s cell in the interior, else through
-    /// [`Kernel::eval`] at the exact ratio.
+    /// One output per signal: through the bank of `ratio`'s cell in the interior, else
+    /// through [`Kernel::eval`] at the exact ratio.
     ///
     /// # Safety
     /// As [`LerpDot::lerp_dot`] for `D`.
@@ -1414,10 +1484,10 @@ impl BankCursor {
     unsafe fn one<D: LerpDot>(
         &mut self,
         kernel: &Kernel,
-        x: &[f32],
+        xs: &[&[f32]],
         u: f64,
         ratio: f64,
-        out: &mut Vec<f32>,
+        outs: &mut [Vec<f32>],
     ) {
         if !(ratio >= self.lo && ratio < self.hi) {
             let q = (ratio.log2() * BANK_RATIOS_PER_OCTAVE).floor() as i64;
@@ -1425,12 +1495,14 @@ impl BankCursor {
             self.hi = ((q + 1) as f64 / BANK_RATIOS_PER_OCTAVE).exp2();
             self.bank = Bank::cached(kernel, q);
         }
-        // SAFETY: the caller's guarantee is the one `eval` needs.
-        let v = self
-            .bank
-            .as_ref()
-            .and_then(|b| unsafe { b.eval::<D>(x, u) });
-        out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio) as f32));
+        for (x, out) in xs.iter().zip(outs.iter_mut()) {
+            // SAFETY: the caller's guarantee is the one `eval` needs.
+            let v = self
+                .bank
+                .as_ref()
+                .and_then(|b| unsafe { b.eval::<D>(x, u) });
+            out.push(v.unwrap_or_else(|| kernel.eval(x, u, ratio) as f32));
+        }
     }
 }
 
@@ -2297,5 +2369,82 @@ mod tests {
             assert_eq!(out.values.len(), 2001);
             assert!(out.values.iter().all(|v| v.is_finite()));
         }
+    }
+
+    /// Signals sampled together and resampled together come out bit for bit as each does
+    /// alone — braking (the bandwidth ratio and so the bank changing along the grid, the ends
+    /// on the truncated kernel), with and without decimation — and signals of unequal length
+    /// or a non-finite sample in any of them are errors.
+    #[test]
+    fn signals_resampled_together_are_each_resampled_alone() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let fs = 20480.0;
+        let n = 3 * 20480 + 77;
+        // Braking from v0 to v1 over the signal: positions of a constant deceleration.
+        for (v0, v1) in [(6.0, 1.5), (40.0, 30.0)] {
+            let t_end = n as f64 / fs;
+            let a = (v1 - v0) / t_end;
+            let track: Vec<TrackPoint> = (0..=60)
+                .map(|i| {
+                    let t = i as f64 * t_end / 60.0;
+                    TrackPoint {
+                        time_s: t,
+                        chainage_m: 50.0 + v0 * t + 0.5 * a * t * t,
+                    }
+                })
+                .collect();
+            let noise: Vec<f32> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let tone: Vec<f32> = (0..n)
+                .map(|i| (std::f64::consts::TAU * 310.0 * i as f64 / fs).sin() as f32)
+                .collect();
+            let chirp: Vec<f32> = (0..n)
+                .map(|i| {
+                    let t = i as f64 / fs;
+                    (std::f64::consts::TAU * (100.0 + 800.0 * t) * t).cos() as f32
+                })
+                .collect();
+            let o = ResampleOptions {
+                half_width: 6,
+                ..Default::default()
+            };
+            let ratio_max = v0.max(v1) / o.dx_m / fs;
+            assert_eq!(
+                Decimator::plan(ratio_max, o.half_width, o.cutoff).is_some(),
+                v0 < 10.0,
+                "both paths are exercised"
+            );
+            let signals = [&noise[..], &tone[..], &chirp[..]];
+            let together = resample_many_to_distance(&signals, 0.0, fs, &track, &o).unwrap();
+            assert_eq!(together.len(), 3);
+            for (x, t) in signals.iter().zip(&together) {
+                let alone = resample_to_distance(x, 0.0, fs, &track, &o).unwrap();
+                assert_eq!(alone.x0_m, t.x0_m);
+                assert_eq!(alone.values.len(), t.values.len());
+                let differ = alone
+                    .values
+                    .iter()
+                    .zip(&t.values)
+                    .filter(|(a, b)| a.to_bits() != b.to_bits())
+                    .count();
+                assert_eq!(differ, 0, "v {v0}->{v1}: {differ} values differ");
+            }
+        }
+        let track = constant_speed_track(7.0, 1.0, 0.01);
+        let o = ResampleOptions::default();
+        let (a, b) = (vec![0.0f32; 1000], vec![0.0f32; 999]);
+        assert!(matches!(
+            resample_many_to_distance(&[&a[..], &b[..]], 0.0, 1000.0, &track, &o),
+            Err(DspError::BadOption {
+                name: "signal length",
+                ..
+            })
+        ));
+        let mut c = a.clone();
+        c[500] = f32::NAN;
+        assert!(matches!(
+            resample_many_to_distance(&[&a[..], &c[..]], 0.0, 1000.0, &track, &o),
+            Err(DspError::NonFinite { index: 500, .. })
+        ));
     }
 }
