@@ -278,8 +278,10 @@ pub(crate) struct Ctx {
     pub topics: Topics,
     warned_topics: HashSet<String>,
     warnings: Vec<String>,
-    /// Buffers of consumed messages' `raw` bytes handed back ([`BagReader::recycle_raw`]).
-    raw_spare: Vec<Vec<u8>>,
+    /// Buffers of consumed messages' `raw` bytes handed back ([`BagReader::recycle_raw`]),
+    /// small and large apart ([`RAW_LARGE`]): a position's buffer taken for a sample chunk
+    /// was grown into fresh memory, and the chunk's buffer taken for a position idled.
+    raw_spare: [Vec<Vec<u8>>; 2],
 }
 
 impl Ctx {
@@ -307,9 +309,9 @@ impl Ctx {
         self.warnings.push(line);
     }
 
-    /// A copy of `bytes` in a recycled buffer when there is one.
+    /// A copy of `bytes` in a recycled buffer of its size class when there is one.
     pub(crate) fn raw_copy(&mut self, bytes: &[u8]) -> Vec<u8> {
-        match self.raw_spare.pop() {
+        match self.raw_spare[usize::from(bytes.len() >= RAW_LARGE)].pop() {
             Some(mut v) => {
                 v.clear();
                 v.extend_from_slice(bytes);
@@ -320,8 +322,12 @@ impl Ctx {
     }
 }
 
-/// Recycled `raw` buffers kept at most.
+/// Recycled `raw` buffers kept at most, per size class.
 const RAW_SPARE_MAX: usize = 4096;
+
+/// `raw` buffers of at least this many bytes are recycled as large ones (sample chunks;
+/// positions are about a hundred bytes).
+const RAW_LARGE: usize = 1024;
 
 /// Whether ROS type name `found` names `expected` (`pkg/msg/Type`): rosbag2 writes the full
 /// form, ROS 1 style writers (and `mcap_ros2`'s examples) the short `pkg/Type`; both are the
@@ -428,7 +434,7 @@ pub fn open_bag(path: &Path, topics: &Topics) -> Result<BagReader> {
         topics: topics.clone(),
         warned_topics: HashSet::new(),
         warnings: Vec::new(),
-        raw_spare: Vec::new(),
+        raw_spare: [Vec::new(), Vec::new()],
     };
     let mut reader = BagReader {
         ctx,
@@ -502,8 +508,9 @@ impl BagReader {
     /// whose consumer frees them on another thread would otherwise fault in fresh memory for
     /// every message (the replay's recorder hands them back).
     pub fn recycle_raw(&mut self, buf: Vec<u8>) {
-        if self.ctx.raw_spare.len() < RAW_SPARE_MAX && buf.capacity() > 0 {
-            self.ctx.raw_spare.push(buf);
+        let spare = &mut self.ctx.raw_spare[usize::from(buf.capacity() >= RAW_LARGE)];
+        if spare.len() < RAW_SPARE_MAX && buf.capacity() > 0 {
+            spare.push(buf);
         }
     }
 
