@@ -175,6 +175,90 @@ impl Dispatch {
     }
 }
 
+/// The reading thread ([`replay`]) and its channels.
+struct Reading {
+    /// What was read, in batches.
+    items: std::sync::mpsc::Receiver<Vec<ReadItem>>,
+    /// Consumed messages' raw buffers, back to the reader.
+    raw_back: std::sync::mpsc::Sender<Vec<Vec<u8>>>,
+    /// The bag's size (bytes), once opened, or why it could not be opened.
+    opened: std::sync::mpsc::Receiver<ingest::Result<u64>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Reading {
+    /// Opens `bag` and reads it on a new thread, up to 8 batches ahead of the consumer.
+    fn start(bag: PathBuf, topics: ingest::Topics) -> Reading {
+        let (item_tx, items) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
+        let (raw_back, raw_rx) = std::sync::mpsc::channel::<Vec<Vec<u8>>>();
+        let (opened_tx, opened) = std::sync::mpsc::channel();
+        let thread = std::thread::spawn(move || {
+            let mut reader = match ingest::open_bag(&bag, &topics) {
+                Ok(r) => r,
+                Err(e) => {
+                    let _ = opened_tx.send(Err(e));
+                    return;
+                }
+            };
+            if opened_tx.send(Ok(reader.bytes_total())).is_err() {
+                return;
+            }
+            let mut batch = Vec::with_capacity(READ_BATCH);
+            loop {
+                let item = reader.next_item();
+                let end = item.is_none();
+                batch.push(ReadItem {
+                    item,
+                    warnings: reader.take_warnings(),
+                    bytes_done: reader.bytes_done(),
+                });
+                if end || batch.len() == READ_BATCH {
+                    for raw in raw_rx.try_iter().flatten() {
+                        reader.recycle_raw(raw);
+                    }
+                    let full = std::mem::replace(&mut batch, Vec::with_capacity(READ_BATCH));
+                    // The consumer gone (a bad configuration, say): stop.
+                    if item_tx.send(full).is_err() || end {
+                        break;
+                    }
+                }
+            }
+        });
+        Reading {
+            items,
+            raw_back,
+            opened,
+            thread: Some(thread),
+        }
+    }
+
+    /// Waits for the bag to be opened: its size in bytes, or the error opening it.
+    fn opened(&self) -> ingest::Result<u64> {
+        match self.opened.recv() {
+            Ok(r) => r,
+            // The thread ended without a word: it panicked; `join` tells.
+            Err(_) => Ok(0),
+        }
+    }
+
+    /// Waits for the thread to end (after the last batch); Err with the payload of a panic.
+    fn join(&mut self) -> std::thread::Result<()> {
+        self.thread.take().map_or(Ok(()), |t| t.join())
+    }
+}
+
+impl Drop for Reading {
+    /// A run that ends early (a bad configuration) stops the thread: with the batches' receiver
+    /// gone, its next send fails and it returns.
+    fn drop(&mut self) {
+        drop(std::mem::replace(
+            &mut self.items,
+            std::sync::mpsc::sync_channel(0).1,
+        ));
+        let _ = self.join();
+    }
+}
+
 /// One item read from the bag (None: the end), with the reader's warnings raised while
 /// reading it and the bytes read so far.
 struct ReadItem {
@@ -263,6 +347,14 @@ pub struct ReplayOutcome {
 
 /// Runs the replay. Lines of warnings and input errors go to stderr as they happen.
 pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
+    // Reading (file, decompression, CRC checks, CDR decoding) runs on a thread of its own,
+    // ahead of assembly: it is the longest stage, and the others wait for it. It starts at
+    // once, so that the bag is opened and the first batches read while the configuration is
+    // parsed (a bad configuration still ends the run first: the thread stops at its next
+    // batch). Items come in batches, each with the reader's warnings raised while producing
+    // it (the order of lines is that of a single-threaded read); the consumed messages' raw
+    // buffers go back.
+    let mut reading = Reading::start(opts.bag.clone(), opts.topics.clone());
     let libs = match &opts.config_dir {
         Some(d) => Libraries::load_dir(d)?,
         None => Libraries::builtin()?,
@@ -271,8 +363,8 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     if opts.modes.is_some() {
         crate::modes::check_line(&line, &opts.line.display().to_string())?;
     }
-    let mut reader = match ingest::open_bag(&opts.bag, &opts.topics) {
-        Ok(r) => r,
+    let bytes_total = match reading.opened() {
+        Ok(n) => n,
         Err(e) => {
             // A damaged file (exit 3) still gets its (empty) outputs, as every other exit-3
             // run does: a consumer finds the files and the error line, not a missing directory.
@@ -314,7 +406,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     };
 
     let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(reader.bytes_total());
+        let b = indicatif::ProgressBar::new(bytes_total);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{spinner} replay [{bar:40}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
@@ -486,33 +578,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                 })
             })
             .collect();
-        // Reading (file, decompression, CRC checks, CDR decoding) runs on a thread of its own,
-        // ahead of assembly: it is the longest stage, and the others wait for it. Items come
-        // in batches, each with the reader's warnings raised while producing it (the order of
-        // lines is that of a single-threaded read); the consumed messages' raw buffers go back.
-        let (item_tx, item_rx) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
-        let (raw_tx, raw_rx) = std::sync::mpsc::channel::<Vec<Vec<u8>>>();
-        let read_thread = scope.spawn(move || {
-            let mut batch = Vec::with_capacity(READ_BATCH);
-            loop {
-                let item = reader.next_item();
-                let end = item.is_none();
-                batch.push(ReadItem {
-                    item,
-                    warnings: reader.take_warnings(),
-                    bytes_done: reader.bytes_done(),
-                });
-                if end || batch.len() == READ_BATCH {
-                    for raw in raw_rx.try_iter().flatten() {
-                        reader.recycle_raw(raw);
-                    }
-                    let full = std::mem::replace(&mut batch, Vec::with_capacity(READ_BATCH));
-                    if item_tx.send(full).is_err() || end {
-                        break;
-                    }
-                }
-            }
-        });
+        let (item_rx, raw_tx) = (&reading.items, &reading.raw_back);
         let mut spare_raw: Vec<Vec<u8>> = Vec::with_capacity(REC_BATCH);
         for read in item_rx.iter().flatten() {
             match read.item {
@@ -565,7 +631,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             }
             bar.set_position(read.bytes_done);
         }
-        if let Err(panic) = read_thread.join() {
+        if let Err(panic) = reading.join() {
             let line = format!(
                 "{}: internal error while reading ({}); reading stopped there",
                 opts.bag.display(),
