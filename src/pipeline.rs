@@ -580,56 +580,63 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             .collect();
         let (item_rx, raw_tx) = (&reading.items, &reading.raw_back);
         let mut spare_raw: Vec<Vec<u8>> = Vec::with_capacity(REC_BATCH);
-        for read in item_rx.iter().flatten() {
-            match read.item {
-                Some(Ok(r)) => {
-                    outcome.messages_read += 1;
-                    let accel = matches!(r.frame, Frame::Accel(_));
-                    let done = match r.frame {
-                        Frame::Accel(c) => assembler.push_accel_owned(r.log_time_ns, c),
-                        Frame::Position(p) => assembler.push_position(r.log_time_ns, &p),
-                    };
-                    for p in done {
-                        dispatch.push(p);
-                    }
-                    dispatch.release(r.log_time_ns);
-                    if rec_thread.is_some() {
-                        rec_batch.push(ToRecord {
-                            accel,
-                            topic: r.topic,
-                            log_time_ns: r.log_time_ns,
-                            publish_time_ns: r.publish_time_ns,
-                            raw: r.raw,
-                        });
-                        if rec_batch.len() == REC_BATCH {
-                            // An empty batch from those that came back, else a new one.
-                            let mut next = Vec::with_capacity(REC_BATCH);
-                            for mut done in back_rx.try_iter() {
-                                spare_raw.extend(done.drain(..).map(|r| r.raw));
-                                next = done;
-                            }
-                            let full = std::mem::replace(&mut rec_batch, next);
-                            let _ = rec_tx.send(full);
+        for batch in item_rx.iter() {
+            let mut bytes_done = None;
+            for read in batch {
+                match read.item {
+                    Some(Ok(r)) => {
+                        outcome.messages_read += 1;
+                        let accel = matches!(r.frame, Frame::Accel(_));
+                        let done = match r.frame {
+                            Frame::Accel(c) => assembler.push_accel_owned(r.log_time_ns, c),
+                            Frame::Position(p) => assembler.push_position(r.log_time_ns, &p),
+                        };
+                        for p in done {
+                            dispatch.push(p);
                         }
-                    } else {
-                        spare_raw.push(r.raw);
+                        dispatch.release(r.log_time_ns);
+                        if rec_thread.is_some() {
+                            rec_batch.push(ToRecord {
+                                accel,
+                                topic: r.topic,
+                                log_time_ns: r.log_time_ns,
+                                publish_time_ns: r.publish_time_ns,
+                                raw: r.raw,
+                            });
+                            if rec_batch.len() == REC_BATCH {
+                                // An empty batch from those that came back, else a new one.
+                                let mut next = Vec::with_capacity(REC_BATCH);
+                                for mut done in back_rx.try_iter() {
+                                    spare_raw.extend(done.drain(..).map(|r| r.raw));
+                                    next = done;
+                                }
+                                let full = std::mem::replace(&mut rec_batch, next);
+                                let _ = rec_tx.send(full);
+                            }
+                        } else {
+                            spare_raw.push(r.raw);
+                        }
+                        if spare_raw.len() >= REC_BATCH {
+                            let _ = raw_tx.send(std::mem::take(&mut spare_raw));
+                        }
                     }
-                    if spare_raw.len() >= REC_BATCH {
-                        let _ = raw_tx.send(std::mem::take(&mut spare_raw));
+                    Some(Err(e)) => {
+                        let line = e.to_string();
+                        print(&bar, &format!("error: {line}"));
+                        outcome.input_errors.push(line);
                     }
+                    None => {}
                 }
-                Some(Err(e)) => {
-                    let line = e.to_string();
-                    print(&bar, &format!("error: {line}"));
-                    outcome.input_errors.push(line);
+                for w in read.warnings.into_iter().chain(assembler.take_warnings()) {
+                    print(&bar, &format!("warning: {w}"));
+                    outcome.warnings.push(w);
                 }
-                None => {}
+                bytes_done = Some(read.bytes_done);
             }
-            for w in read.warnings.into_iter().chain(assembler.take_warnings()) {
-                print(&bar, &format!("warning: {w}"));
-                outcome.warnings.push(w);
+            // Once per batch (the bar takes a lock and the time per update).
+            if let Some(b) = bytes_done {
+                bar.set_position(b);
             }
-            bar.set_position(read.bytes_done);
         }
         if let Err(panic) = reading.join() {
             let line = format!(

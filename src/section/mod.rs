@@ -676,8 +676,11 @@ impl Assembler {
                     "clock jump in position stamps".into(),
                 ));
                 t += shift;
-            } else if let Some(limit) = self
-                .position_gap_limit()
+            } else if let Some(limit) = (t - last.t > self.opts.max_position_gap_s)
+                // The limit is never below max_position_gap_s: only a longer interval can
+                // exceed it (spares a median of the recent intervals per fix).
+                .then(|| self.position_gap_limit())
+                .flatten()
                 .filter(|&limit| t - last.t > limit)
             {
                 self.warnings.push(format!(
