@@ -183,13 +183,18 @@ struct Reading {
     raw_back: std::sync::mpsc::Sender<Vec<Vec<u8>>>,
     /// The bag's size (bytes), once opened, or why it could not be opened.
     opened: std::sync::mpsc::Receiver<ingest::Result<u64>>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    /// The reading thread, then the decoding one.
+    threads: Vec<std::thread::JoinHandle<()>>,
 }
 
 impl Reading {
-    /// Opens `bag` and reads it on a new thread, up to 8 batches ahead of the consumer.
+    /// Opens `bag` and reads it on a new thread, up to 8 batches ahead of the consumer; the
+    /// messages' CDR is decoded on a second thread between the two (reading, the pipeline's
+    /// longest stage, then needs two cores' worth less of one: at the start, before the
+    /// first passage is complete, nothing else can use the second core).
     fn start(bag: PathBuf, topics: ingest::Topics) -> Reading {
-        let (item_tx, items) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
+        let (item_tx, undecoded) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
+        let (decoded_tx, items) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
         let (raw_back, raw_rx) = std::sync::mpsc::channel::<Vec<Vec<u8>>>();
         let (opened_tx, opened) = std::sync::mpsc::channel();
         let thread = std::thread::spawn(move || {
@@ -203,6 +208,7 @@ impl Reading {
             if opened_tx.send(Ok(reader.bytes_total())).is_err() {
                 return;
             }
+            reader.defer_decoding(true);
             let mut batch = Vec::with_capacity(READ_BATCH);
             loop {
                 let item = reader.next_item();
@@ -224,11 +230,25 @@ impl Reading {
                 }
             }
         });
+        let decoding = std::thread::spawn(move || {
+            for mut batch in undecoded {
+                for read in &mut batch {
+                    if let Some(Ok(r)) = &mut read.item {
+                        if let Err(e) = r.decode_deferred() {
+                            read.item = Some(Err(e));
+                        }
+                    }
+                }
+                if decoded_tx.send(batch).is_err() {
+                    break;
+                }
+            }
+        });
         Reading {
             items,
             raw_back,
             opened,
-            thread: Some(thread),
+            threads: vec![thread, decoding],
         }
     }
 
@@ -241,9 +261,17 @@ impl Reading {
         }
     }
 
-    /// Waits for the thread to end (after the last batch); Err with the payload of a panic.
+    /// Waits for the threads to end (after the last batch); Err with the payload of the
+    /// first panic.
     fn join(&mut self) -> std::thread::Result<()> {
-        self.thread.take().map_or(Ok(()), |t| t.join())
+        let mut r = Ok(());
+        for t in self.threads.drain(..) {
+            let j = t.join();
+            if r.is_ok() {
+                r = j;
+            }
+        }
+        r
     }
 }
 

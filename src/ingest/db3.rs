@@ -209,6 +209,7 @@ impl Db3File {
                         topic: topic.clone(),
                         frame,
                         raw: row.data,
+                        deferred: None,
                     })
                 }
                 Err(source) => Err(IngestError::Cdr {

@@ -20,7 +20,11 @@ use mcap::records::{op, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;
 
-use super::{check_channel, AfterTime, Ctx, IngestError, Kind, Place, Received, Result, Secs};
+use super::{
+    check_channel, AfterTime, Ctx, DeferredDecode, Frame, IngestError, Kind, Place, Received,
+    Result, Secs,
+};
+use crate::msg::TrackPosition;
 
 /// How messages are put in log-time order, and the bound of that reordering.
 pub const REORDER_NOTE: &str = "Messages are delivered in log-time order. With a summary \
@@ -108,6 +112,8 @@ impl ChunkTable {
 
 pub(crate) struct McapFile {
     path: PathBuf,
+    /// `path`, shared by the messages whose decoding is deferred.
+    shared_path: std::sync::Arc<Path>,
     file: BufReader<File>,
     len: u64,
     pos: u64,
@@ -170,6 +176,7 @@ impl McapFile {
         }
         let mut reader = McapFile {
             path: path.to_path_buf(),
+            shared_path: std::sync::Arc::from(path),
             file,
             len,
             pos: MAGIC.len() as u64,
@@ -585,6 +592,27 @@ impl McapFile {
             }
         };
         let cdr = &data[MESSAGE_HEADER..];
+        if ctx.defer_decode {
+            let item = Received {
+                log_time_ns: log_time,
+                publish_time_ns: publish_time,
+                topic: topic.clone(),
+                frame: Frame::Position(TrackPosition::default()),
+                raw: ctx.raw_copy(cdr),
+                deferred: Some(DeferredDecode {
+                    kind,
+                    path: self.shared_path.clone(),
+                    place,
+                }),
+            };
+            self.seq += 1;
+            self.heap.push(Reverse(Held {
+                log_time,
+                seq: self.seq,
+                item,
+            }));
+            return;
+        }
         match kind.decode(cdr) {
             Ok(frame) => {
                 let item = Received {
@@ -593,6 +621,7 @@ impl McapFile {
                     topic: topic.clone(),
                     frame,
                     raw: ctx.raw_copy(cdr),
+                    deferred: None,
                 };
                 self.seq += 1;
                 self.heap.push(Reverse(Held {

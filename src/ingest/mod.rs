@@ -70,6 +70,42 @@ pub struct Received {
     pub frame: Frame,
     /// The CDR bytes as stored (encapsulation header included), for copying into a recording.
     pub raw: Vec<u8>,
+    /// Set when the reader defers decoding ([`BagReader::defer_decoding`]): `frame` is a
+    /// placeholder until [`Received::decode_deferred`] decodes `raw`.
+    pub deferred: Option<DeferredDecode>,
+}
+
+/// What [`Received::decode_deferred`] needs: the message's type and, for the error line, its
+/// file and place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeferredDecode {
+    kind: Kind,
+    path: std::sync::Arc<Path>,
+    place: Place,
+}
+
+impl Received {
+    /// Decodes `raw` into `frame` if decoding was deferred (a no-op otherwise), e.g. on
+    /// another thread than the reader's; the error is the one reading would have reported.
+    pub fn decode_deferred(&mut self) -> Result<()> {
+        let Some(d) = self.deferred.take() else {
+            return Ok(());
+        };
+        match d.kind.decode(&self.raw) {
+            Ok(frame) => {
+                self.frame = frame;
+                Ok(())
+            }
+            Err(source) => Err(IngestError::Cdr {
+                path: d.path.to_path_buf(),
+                place: d.place,
+                topic: self.topic.clone(),
+                log_time: Secs(self.log_time_ns),
+                type_name: d.kind.type_name(),
+                source,
+            }),
+        }
+    }
 }
 
 /// A time in ns since the epoch, shown as seconds with nanosecond digits: `1700000000.500000000 s`.
@@ -278,6 +314,8 @@ pub(crate) struct Ctx {
     pub topics: Topics,
     warned_topics: HashSet<String>,
     warnings: Vec<String>,
+    /// MCAP messages are not decoded while reading ([`BagReader::defer_decoding`]).
+    pub(crate) defer_decode: bool,
     /// Buffers of consumed messages' `raw` bytes handed back ([`BagReader::recycle_raw`]),
     /// small and large apart ([`RAW_LARGE`]): a position's buffer taken for a sample chunk
     /// was grown into fresh memory, and the chunk's buffer taken for a position idled.
@@ -434,6 +472,7 @@ pub fn open_bag(path: &Path, topics: &Topics) -> Result<BagReader> {
         topics: topics.clone(),
         warned_topics: HashSet::new(),
         warnings: Vec::new(),
+        defer_decode: false,
         raw_spare: [Vec::new(), Vec::new()],
     };
     let mut reader = BagReader {
@@ -502,6 +541,14 @@ impl BagReader {
             .as_ref()
             .map(|(s, size)| s.bytes_done().min(*size));
         self.bytes_before_current + current.unwrap_or(0)
+    }
+
+    /// With `on`, messages of MCAP files come undecoded: `raw` read and checked as always,
+    /// the CDR decoding left to [`Received::decode_deferred`] (the replay decodes on a thread
+    /// of its own); a message that does not decode is then reported there, in its log-time
+    /// place, instead of while reading. (db3 rows are always decoded.)
+    pub fn defer_decoding(&mut self, on: bool) {
+        self.ctx.defer_decode = on;
     }
 
     /// Hands back the `raw` buffer of a consumed message for the messages to come: a reader
