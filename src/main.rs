@@ -18,12 +18,20 @@ const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 /// replay frees and takes again multi-megabyte buffers at a faster pace than that; returned,
 /// each came back as fresh pages to be faulted in and zeroed (the three-minute benchmark bag:
 /// 784 page faults instead of 520, replay CPU ≈ 2–3 % more; the same peak RSS). A long-running
-/// process still gives memory back, a second after it is freed.
+/// process still gives memory back: a second after it is freed, ten for memory of mimalloc's
+/// arenas (`arena_purge_mult`).
 const PURGE_DELAY_MS: libc::c_long = 1000;
 
 /// Sets the allocator's options; called first in `main`, before any thread is started
-/// (`mi_option_set` is not thread-safe).
+/// (`mi_option_set` is not thread-safe). A delay the user set in the environment
+/// (`MIMALLOC_PURGE_DELAY`, or its old name `MIMALLOC_RESET_DELAY`) is left as it is.
 fn configure_allocator() {
+    if ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+    {
+        return;
+    }
     // SAFETY: a plain setter of mimalloc's option table, called while the process has one
     // thread; the option index is that of mimalloc.h v2 (checked by a test).
     unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, PURGE_DELAY_MS) };

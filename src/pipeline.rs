@@ -188,10 +188,12 @@ struct Reading {
 }
 
 impl Reading {
-    /// Opens `bag` and reads it on a new thread, up to 8 batches ahead of the consumer; the
-    /// messages' CDR is decoded on a second thread between the two (reading, the pipeline's
-    /// longest stage, then needs two cores' worth less of one: at the start, before the
-    /// first passage is complete, nothing else can use the second core).
+    /// Opens `bag` and reads it on a new thread, a few batches ahead of the consumer (two
+    /// channels of 8); the messages' CDR is decoded on a second thread between the two:
+    /// reading is the pipeline's longest stage, and at the start, until the first passage is
+    /// complete, the only busy one. A message whose CDR does not decode is then reported in
+    /// its log-time place among the messages, not as soon as it is read (which can move its
+    /// error line relative to other input errors and warnings).
     fn start(bag: PathBuf, topics: ingest::Topics) -> Reading {
         let (item_tx, undecoded) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
         let (decoded_tx, items) = std::sync::mpsc::sync_channel::<Vec<ReadItem>>(8);
@@ -276,14 +278,16 @@ impl Reading {
 }
 
 impl Drop for Reading {
-    /// A run that ends early (a bad configuration) stops the thread: with the batches' receiver
-    /// gone, its next send fails and it returns.
+    /// A run that ends early (a bad configuration) does not wait for the threads: with the
+    /// batches' receiver gone, their next send fails and they return (the reading thread
+    /// only when it next has a batch: a bag with nothing on the input topics is read to its
+    /// end first).
     fn drop(&mut self) {
         drop(std::mem::replace(
             &mut self.items,
             std::sync::mpsc::sync_channel(0).1,
         ));
-        let _ = self.join();
+        self.threads.clear();
     }
 }
 
@@ -378,10 +382,10 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     // Reading (file, decompression, CRC checks, CDR decoding) runs on a thread of its own,
     // ahead of assembly: it is the longest stage, and the others wait for it. It starts at
     // once, so that the bag is opened and the first batches read while the configuration is
-    // parsed (a bad configuration still ends the run first: the thread stops at its next
-    // batch). Items come in batches, each with the reader's warnings raised while producing
-    // it (the order of lines is that of a single-threaded read); the consumed messages' raw
-    // buffers go back.
+    // parsed (a bad configuration still ends the run first, without waiting for the thread).
+    // Items come in batches, each with the reader's warnings raised while producing it (the
+    // order of lines is that of a single-threaded read, but for undecodable messages: see
+    // `Reading::start`); the consumed messages' raw buffers go back.
     let mut reading = Reading::start(opts.bag.clone(), opts.topics.clone());
     let libs = match &opts.config_dir {
         Some(d) => Libraries::load_dir(d)?,
@@ -546,21 +550,26 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                             }
                         };
                         // The samples are copied and the track densified here, not on the
-                        // reading thread.
-                        let materialised =
-                            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                                group.iter_mut().for_each(Passage::materialise)
-                            }));
-                        let results: Vec<Result<_, String>> = if let Err(panic) = materialised {
-                            let e = format!(
-                                "internal error in the analysis ({}); passage skipped",
-                                panic_text(&*panic)
-                            );
-                            group.iter().map(|_| Err(e.clone())).collect()
-                        } else if group.len() == 1 {
-                            vec![one(&mut analyser, &group[0])]
-                        } else {
-                            let refs: Vec<&Passage> = group.iter().collect();
+                        // reading thread; passage by passage, so that a failure loses only its
+                        // own.
+                        let mut results: Vec<Option<Result<_, String>>> = group
+                            .iter_mut()
+                            .map(|p| {
+                                let run = std::panic::AssertUnwindSafe(|| p.materialise());
+                                std::panic::catch_unwind(run).err().map(|panic| {
+                                    Err(format!(
+                                        "internal error in the analysis ({}); passage skipped",
+                                        panic_text(&*panic)
+                                    ))
+                                })
+                            })
+                            .collect();
+                        let ready: Vec<usize> =
+                            (0..group.len()).filter(|&i| results[i].is_none()).collect();
+                        if let [i] = ready[..] {
+                            results[i] = Some(one(&mut analyser, &group[i]));
+                        } else if ready.len() > 1 {
+                            let refs: Vec<&Passage> = ready.iter().map(|&i| &group[i]).collect();
                             let run = std::panic::AssertUnwindSafe(|| {
                                 analyser.analyse_many(
                                     &refs,
@@ -570,7 +579,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                                     cap,
                                 )
                             });
-                            match std::panic::catch_unwind(run) {
+                            let rs: Vec<Result<_, String>> = match std::panic::catch_unwind(run) {
                                 Ok(rs) => rs
                                     .into_iter()
                                     .map(|r| r.map_err(|e| e.to_string()))
@@ -580,8 +589,14 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                                     analyser = Analyser::new();
                                     refs.iter().map(|p| one(&mut analyser, p)).collect()
                                 }
+                            };
+                            for (&i, r) in ready.iter().zip(rs) {
+                                results[i] = Some(r);
                             }
-                        };
+                        }
+                        let results = results
+                            .into_iter()
+                            .map(|r| r.unwrap_or_else(|| Err("not analysed".to_string())));
                         for (mut p, result) in group.into_iter().zip(results) {
                             let rail = section.rail_for_side(p.sensor.side);
                             if let Err(e) = &result {

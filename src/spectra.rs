@@ -228,7 +228,15 @@ impl Analyser {
         check(passage, settings)?;
         let samples_used = passage.samples_used();
         let v = passage.mean_speed_mps;
-        let time_psd = self.time_psd(passage, settings)?;
+        let time_psd = match self.time_psd(passage, settings) {
+            Ok(t) => t,
+            Err(e) => {
+                for r in pre.into_iter().flatten() {
+                    dsp::recycle_values(r);
+                }
+                return Err(e);
+            }
+        };
         let resampled = match pre {
             Some(r) => r,
             None => resample_segments(passage, settings.distance_step_m)?,

@@ -676,12 +676,14 @@ impl Assembler {
                     "clock jump in position stamps".into(),
                 ));
                 t += shift;
-            } else if let Some(limit) = (t - last.t > self.opts.max_position_gap_s)
-                // The limit is never below max_position_gap_s: only a longer interval can
-                // exceed it (spares a median of the recent intervals per fix).
-                .then(|| self.position_gap_limit())
-                .flatten()
-                .filter(|&limit| t - last.t > limit)
+            } else if let Some(limit) = (t - last.t > self.opts.max_position_gap_s
+                || self.opts.max_position_gap_s.is_nan())
+            // The limit is never below max_position_gap_s: only a longer interval can exceed
+            // it (spares a median of the recent intervals per fix; a NaN option still takes
+            // the median, which `f64::max` then keeps).
+            .then(|| self.position_gap_limit())
+            .flatten()
+            .filter(|&limit| t - last.t > limit)
             {
                 self.warnings.push(format!(
                     "position at log time {:.3} s: no fix for {:.3} s (expected at most {:.3} s); chainage interpolated over the gap",
