@@ -592,56 +592,45 @@ impl McapFile {
             }
         };
         let cdr = &data[MESSAGE_HEADER..];
-        if ctx.defer_decode {
-            let item = Received {
-                log_time_ns: log_time,
-                publish_time_ns: publish_time,
-                topic: topic.clone(),
-                frame: Frame::Position(TrackPosition::default()),
-                raw: ctx.raw_copy(cdr),
-                deferred: Some(DeferredDecode {
-                    kind,
-                    path: self.shared_path.clone(),
-                    place,
-                }),
+        // Deferred: a placeholder frame until `Received::decode_deferred`.
+        let (frame, deferred) = if ctx.defer_decode {
+            let deferred = DeferredDecode {
+                kind,
+                path: self.shared_path.clone(),
+                place,
             };
-            self.seq += 1;
-            self.heap.push(Reverse(Held {
-                log_time,
-                seq: self.seq,
-                item,
-            }));
-            return;
-        }
-        match kind.decode(cdr) {
-            Ok(frame) => {
-                let item = Received {
-                    log_time_ns: log_time,
-                    publish_time_ns: publish_time,
-                    topic: topic.clone(),
-                    frame,
-                    raw: ctx.raw_copy(cdr),
-                    deferred: None,
-                };
-                self.seq += 1;
-                self.heap.push(Reverse(Held {
-                    log_time,
-                    seq: self.seq,
-                    item,
-                }));
+            (Frame::Position(TrackPosition::default()), Some(deferred))
+        } else {
+            match kind.decode(cdr) {
+                Ok(frame) => (frame, None),
+                Err(source) => {
+                    let topic = topic.clone();
+                    self.errors.push_back(IngestError::Cdr {
+                        path: self.path.clone(),
+                        place,
+                        topic,
+                        log_time: Secs(log_time),
+                        type_name: kind.type_name(),
+                        source,
+                    });
+                    return;
+                }
             }
-            Err(source) => {
-                let topic = topic.clone();
-                self.errors.push_back(IngestError::Cdr {
-                    path: self.path.clone(),
-                    place,
-                    topic,
-                    log_time: Secs(log_time),
-                    type_name: kind.type_name(),
-                    source,
-                });
-            }
-        }
+        };
+        let item = Received {
+            log_time_ns: log_time,
+            publish_time_ns: publish_time,
+            topic: topic.clone(),
+            frame,
+            raw: ctx.raw_copy(cdr),
+            deferred,
+        };
+        self.seq += 1;
+        self.heap.push(Reverse(Held {
+            log_time,
+            seq: self.seq,
+            item,
+        }));
     }
 }
 
