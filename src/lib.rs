@@ -5,6 +5,7 @@
 //! [`judge`] (verdicts, alerts) -> [`record`] (MCAP) and JSONL outputs; [`pipeline`] drives
 //! the stages for `replay`; [`sim`] writes synthetic runs with known truth.
 
+pub mod buffers;
 pub mod config;
 pub mod dsp;
 pub mod fe;
