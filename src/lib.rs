@@ -1,20 +1,28 @@
 //! corrmon: an on-track rail corrugation monitor.
 //!
-//! Modules in reading order along the data flow (see `ARCHITECTURE.md`):
-//! bag or DDS sample -> [`ingest`] -> [`section`] (passages) -> [`dsp`] (spectra, peaks) ->
-//! [`judge`] (verdicts, alerts) -> [`record`] (MCAP) and JSONL outputs; [`pipeline`] drives
-//! the stages for `replay`; [`sim`] writes synthetic runs with known truth.
+//! Modules in reading order along the data flow (see `ARCHITECTURE.md`): a bag or a DDS sample
+//! -> [`ingest`] (frames) -> [`monitor`], the core both front ends drive: [`section`]
+//! (passages) -> [`spectra`] over [`dsp`] (spectra, peaks) -> [`judge`] (vehicle signatures,
+//! verdicts) with the mode tables of [`modes`] over [`fe`] -> records, alerts, withdrawals ->
+//! sinks: [`record`] (MCAP) and the files of [`replay`]. [`sim`] makes synthetic runs with
+//! known truth, [`simulate`] records them as bags; [`buffers`] is the one buffer-recycling
+//! policy; [`config`] and [`msg`] are the inputs' types.
+
+#![deny(unsafe_code)]
 
 pub mod buffers;
 pub mod config;
-pub mod dsp;
-pub mod fe;
-pub mod ingest;
-pub mod judge;
-pub mod modes;
 pub mod msg;
-pub mod pipeline;
-pub mod record;
+pub mod ingest;
 pub mod section;
-pub mod sim;
+#[allow(unsafe_code)]
+pub mod dsp;
 pub mod spectra;
+pub mod judge;
+pub mod fe;
+pub mod modes;
+pub mod monitor;
+pub mod record;
+pub mod replay;
+pub mod sim;
+pub mod simulate;

@@ -1,9 +1,11 @@
 //! `corrmon` command line: arguments -> configuration -> run. The only place that maps errors
 //! to exit codes (0 success, 2 bad arguments or configuration, 3 input data unreadable).
 
-use clap::{Parser, Subcommand};
+#![deny(unsafe_code)]
+
+use clap::{Parser, Subcommand, ValueEnum};
 use corrmon::ingest::Topics;
-use corrmon::pipeline::{self, ReplayOptions};
+use corrmon::replay::{self, ReplayError, ReplayOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -25,6 +27,7 @@ const PURGE_DELAY_MS: libc::c_long = 1000;
 /// Sets the allocator's options; called first in `main`, before any thread is started
 /// (`mi_option_set` is not thread-safe). A delay the user set in the environment
 /// (`MIMALLOC_PURGE_DELAY`, or its old name `MIMALLOC_RESET_DELAY`) is left as it is.
+#[allow(unsafe_code)]
 fn configure_allocator() {
     if ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"]
         .iter()
@@ -46,6 +49,42 @@ struct Cli {
     config: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
+}
+
+/// FE mode matching of `replay`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ModesSwitch {
+    /// Compute (or load from the cache) the sections' mode tables at start.
+    Auto,
+    /// No FE matching (matched_mode stays null).
+    Off,
+}
+
+/// The FE mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Mesh {
+    Default,
+    /// About half the DOFs; faster first run.
+    Coarse,
+}
+
+impl Mesh {
+    fn model(self) -> corrmon::fe::model::ModelOptions {
+        match self {
+            Mesh::Default => corrmon::fe::model::ModelOptions::default(),
+            Mesh::Coarse => corrmon::fe::model::ModelOptions::coarse(),
+        }
+    }
+}
+
+/// The exit code of a replay error: 2 for bad arguments, configuration or an unusable output
+/// directory, 3 for damaged input.
+fn replay_exit_code(e: &ReplayError) -> u8 {
+    match e {
+        ReplayError::Config(_) | ReplayError::Output { .. } => 2,
+        ReplayError::Input(e) if e.is_damage() => 3,
+        ReplayError::Input(_) => 2,
+    }
 }
 
 #[derive(Subcommand)]
@@ -71,8 +110,8 @@ enum Command {
         no_record: bool,
         /// FE mode matching: `auto` computes (or loads from the cache) the sections' mode
         /// tables at start; `off` skips it (matched_mode stays null).
-        #[arg(long, default_value = "auto", value_parser = ["auto", "off"])]
-        modes: String,
+        #[arg(long, value_enum, default_value_t = ModesSwitch::Auto)]
+        modes: ModesSwitch,
         /// Damping input of the FE model: full | none | scale=<factor>.
         #[arg(long, default_value = "full")]
         damping: corrmon::modes::Damping,
@@ -80,8 +119,8 @@ enum Command {
         #[arg(long)]
         cache: Option<PathBuf>,
         /// FE mesh: `default` or `coarse` (about half the DOFs; faster first run).
-        #[arg(long, default_value = "default", value_parser = ["default", "coarse"])]
-        mesh: String,
+        #[arg(long, value_enum, default_value_t = Mesh::Default)]
+        mesh: Mesh,
     },
     /// Embedded FE solver: friction-coupled wheelset–track modes per section of a line.
     Modes {
@@ -114,8 +153,8 @@ enum Command {
         quiet: bool,
         /// Mesh: `default` (the field-table model) or `coarse` (about half the DOFs; quick
         /// qualitative looks).
-        #[arg(long, default_value = "default", value_parser = ["default", "coarse"])]
-        mesh: String,
+        #[arg(long, value_enum, default_value_t = Mesh::Default)]
+        mesh: Mesh,
     },
     /// Write a physically based synthetic run (MCAP) with known truth (BAG.truth.json).
     Simulate {
@@ -172,31 +211,25 @@ fn main() -> ExitCode {
             cache,
             mesh,
         } => {
-            // The libraries are needed here only for the mode tables (the replay loads its own).
-            let modes = if modes == "auto" {
-                match load_libs(cli.config.as_deref()) {
-                    Ok(libs) => Some(libs),
-                    Err(code) => return code,
-                }
-            } else {
-                None
+            // The libraries, loaded once for the whole run.
+            let libs = match load_libs(cli.config.as_deref()) {
+                Ok(libs) => libs,
+                Err(code) => return code,
             };
-            let modes = modes.map(|libs| {
+            let modes = (modes == ModesSwitch::Auto).then(|| {
                 let mut m = corrmon::modes::ModesOptions::new(&libs);
                 m.variants[0].damping = damping;
                 if cache.is_some() {
                     m.cache_dir = cache;
                 }
-                if mesh == "coarse" {
-                    m.model = corrmon::fe::model::ModelOptions::coarse();
-                }
+                m.model = mesh.model();
                 m
             });
             let opts = ReplayOptions {
                 bag,
                 line,
                 out,
-                config_dir: cli.config,
+                libs,
                 topics: Topics {
                     accel: accel_topic,
                     position: position_topic,
@@ -204,11 +237,12 @@ fn main() -> ExitCode {
                 progress: !quiet,
                 record: !no_record,
                 modes,
+                monitor: Default::default(),
             };
-            match pipeline::replay(&opts) {
+            match replay::replay(&opts) {
                 Ok(outcome) => {
                     if !quiet {
-                        print!("{}", pipeline::summary_table(&outcome));
+                        print!("{}", replay::outputs::summary_table(&outcome));
                     }
                     if outcome.input_errors.is_empty() {
                         ExitCode::SUCCESS
@@ -223,7 +257,7 @@ fn main() -> ExitCode {
                 }
                 Err(e) => {
                     eprintln!("corrmon: {e}");
-                    ExitCode::from(e.exit_code() as u8)
+                    ExitCode::from(replay_exit_code(&e))
                 }
             }
         }
@@ -272,9 +306,7 @@ fn main() -> ExitCode {
                 opts.cache_dir = None;
             }
             opts.export_dir = export_matrices;
-            if mesh == "coarse" {
-                opts.model = corrmon::fe::model::ModelOptions::coarse();
-            }
+            opts.model = mesh.model();
             opts.progress = !quiet;
             let lm = corrmon::modes::line_modes(&line, &opts);
             if json {
@@ -299,7 +331,7 @@ fn main() -> ExitCode {
             line,
             scenario,
             out,
-        } => match pipeline::simulate_to_bag(&line, &scenario, &out, cli.config.as_deref()) {
+        } => match corrmon::simulate::simulate_to_bag(&line, &scenario, &out, cli.config.as_deref()) {
             Ok(summary) => {
                 println!("{summary}");
                 ExitCode::SUCCESS

@@ -72,83 +72,7 @@ pub struct AccelChunk {
     pub wheelset: u16,
     pub chainage_m: f64,
     pub sample_rate_hz: f64,
-    /// Decoded into a recycled buffer when there is one ([`sample_buffers`]).
-    #[serde(deserialize_with = "sample_buffers::deserialize")]
     pub samples: Vec<f32>,
-}
-
-/// Sample buffers of consumed chunks, reused by the chunks decoded next: a chunk decoded on
-/// one thread and dropped on another (the replay's reader and analysis workers) would
-/// otherwise take fresh memory, page faults included, for every chunk. Bounded in bytes.
-pub mod sample_buffers {
-    use serde::de::{Deserializer, SeqAccess, Visitor};
-    use std::sync::Mutex;
-
-    /// Samples' worth of capacity kept at most (16 MB).
-    const MAX_SAMPLES: usize = 4 << 20;
-
-    /// The spare buffers and their total capacity (samples).
-    static SPARE: Mutex<(Vec<Vec<f32>>, usize)> = Mutex::new((Vec::new(), 0));
-
-    /// Hands back the buffer of a consumed chunk.
-    pub fn give(v: Vec<f32>) {
-        if v.capacity() == 0 {
-            return;
-        }
-        if let Ok(mut s) = SPARE.lock() {
-            if s.1 + v.capacity() <= MAX_SAMPLES {
-                s.1 += v.capacity();
-                s.0.push(v);
-            }
-        }
-    }
-
-    /// An empty buffer with room for `n` samples: a spare one if there is one.
-    fn take(n: usize) -> Vec<f32> {
-        let spare = SPARE.lock().ok().and_then(|mut s| {
-            let v = s.0.pop()?;
-            s.1 -= v.capacity();
-            Some(v)
-        });
-        match spare {
-            Some(mut v) => {
-                v.clear();
-                v.reserve(n);
-                v
-            }
-            None => Vec::with_capacity(n),
-        }
-    }
-
-    thread_local! {
-        /// Samples in the last sequence decoded on this thread.
-        static LAST_LEN: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-    }
-
-    /// `Vec<f32>`'s deserialization, into a buffer from [`take`].
-    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f32>, D::Error> {
-        struct Samples;
-        impl<'de> Visitor<'de> for Samples {
-            type Value = Vec<f32>;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a sequence of float32")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f32>, A::Error> {
-                // The CDR decoder gives no length hint: room for as many samples as the last
-                // chunk decoded on this thread had (chunks of a stream have one length), so
-                // that a new buffer is not grown by doubling. A hint from a damaged length
-                // field must not reserve gigabytes.
-                let hint = seq.size_hint().unwrap_or_else(|| LAST_LEN.get());
-                let mut v = take(hint.min(1 << 20));
-                while let Some(x) = seq.next_element::<f32>()? {
-                    v.push(x);
-                }
-                LAST_LEN.set(v.len());
-                Ok(v)
-            }
-        }
-        d.deserialize_seq(Samples)
-    }
 }
 
 impl AccelChunk {
@@ -425,11 +349,10 @@ mod tests {
         assert!(decode::<AccelChunk>(&bytes[..2]).is_err());
     }
 
-    /// Chunks decoded into recycled buffers are exactly the encoded chunks (no samples of the
-    /// buffer's previous chunk, longer or shorter), and a sample count far beyond the bytes
+    /// Chunks decode exactly to the encoded chunks, and a sample count far beyond the bytes
     /// present is an error, not a huge reservation.
     #[test]
-    fn recycled_sample_buffers_decode_exactly() {
+    fn sample_sequences_decode_exactly_and_a_huge_count_is_an_error() {
         let chunk = |n: usize, base: f32| AccelChunk {
             sensor_id: "s".into(),
             sample_rate_hz: 20480.0,
@@ -440,8 +363,6 @@ mod tests {
             let want = chunk(n, base);
             let got: AccelChunk = decode(&encode(&want).unwrap()).unwrap();
             assert_eq!(got, want);
-            // Back to the spares with stale samples in it, for the next round.
-            sample_buffers::give(got.samples);
         }
         let mut bytes = encode(&chunk(4, 0.0)).unwrap();
         // The sequence length is the u32 before the four samples at the end.

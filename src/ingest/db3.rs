@@ -209,7 +209,6 @@ impl Db3File {
                         topic: topic.clone(),
                         frame,
                         raw: row.data,
-                        deferred: None,
                     })
                 }
                 Err(source) => Err(IngestError::Cdr {

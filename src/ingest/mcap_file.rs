@@ -21,10 +21,9 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;
 
 use super::{
-    check_channel, AfterTime, Ctx, DeferredDecode, Frame, IngestError, Kind, Place, Received,
+    check_channel, AfterTime, Ctx, IngestError, Kind, Place, Received,
     Result, Secs,
 };
-use crate::msg::TrackPosition;
 
 /// How messages are put in log-time order, and the bound of that reordering.
 pub const REORDER_NOTE: &str = "Messages are delivered in log-time order. With a summary \
@@ -112,8 +111,6 @@ impl ChunkTable {
 
 pub(crate) struct McapFile {
     path: PathBuf,
-    /// `path`, shared by the messages whose decoding is deferred.
-    shared_path: std::sync::Arc<Path>,
     file: BufReader<File>,
     len: u64,
     pos: u64,
@@ -176,7 +173,6 @@ impl McapFile {
         }
         let mut reader = McapFile {
             path: path.to_path_buf(),
-            shared_path: std::sync::Arc::from(path),
             file,
             len,
             pos: MAGIC.len() as u64,
@@ -592,29 +588,19 @@ impl McapFile {
             }
         };
         let cdr = &data[MESSAGE_HEADER..];
-        // Deferred: a placeholder frame until `Received::decode_deferred`.
-        let (frame, deferred) = if ctx.defer_decode {
-            let deferred = DeferredDecode {
-                kind,
-                path: self.shared_path.clone(),
-                place,
-            };
-            (Frame::Position(TrackPosition::default()), Some(deferred))
-        } else {
-            match kind.decode(cdr) {
-                Ok(frame) => (frame, None),
-                Err(source) => {
-                    let topic = topic.clone();
-                    self.errors.push_back(IngestError::Cdr {
-                        path: self.path.clone(),
-                        place,
-                        topic,
-                        log_time: Secs(log_time),
-                        type_name: kind.type_name(),
-                        source,
-                    });
-                    return;
-                }
+        let frame = match kind.decode(cdr) {
+            Ok(frame) => frame,
+            Err(source) => {
+                let topic = topic.clone();
+                self.errors.push_back(IngestError::Cdr {
+                    path: self.path.clone(),
+                    place,
+                    topic,
+                    log_time: Secs(log_time),
+                    type_name: kind.type_name(),
+                    source,
+                });
+                return;
             }
         };
         let item = Received {
@@ -623,7 +609,6 @@ impl McapFile {
             topic: topic.clone(),
             frame,
             raw: ctx.raw_copy(cdr),
-            deferred,
         };
         self.seq += 1;
         self.heap.push(Reverse(Held {

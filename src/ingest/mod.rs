@@ -20,6 +20,7 @@ use std::collections::{HashSet, VecDeque};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use crate::buffers::BufferPool;
 use crate::msg::{AccelChunk, MsgError, RosMessage, TrackPosition};
 
 pub use mcap_file::REORDER_NOTE;
@@ -68,44 +69,9 @@ pub struct Received {
     pub publish_time_ns: u64,
     pub topic: String,
     pub frame: Frame,
-    /// The CDR bytes as stored (encapsulation header included), for copying into a recording.
+    /// The CDR bytes as stored (encapsulation header included), for copying into a recording;
+    /// from the reader's [`BufferPool`] (give it back there once consumed).
     pub raw: Vec<u8>,
-    /// Set when the reader defers decoding ([`BagReader::defer_decoding`]): `frame` is a
-    /// placeholder until [`Received::decode_deferred`] decodes `raw`.
-    pub deferred: Option<DeferredDecode>,
-}
-
-/// What [`Received::decode_deferred`] needs: the message's type and, for the error line, its
-/// file and place.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DeferredDecode {
-    kind: Kind,
-    path: std::sync::Arc<Path>,
-    place: Place,
-}
-
-impl Received {
-    /// Decodes `raw` into `frame` if decoding was deferred (a no-op otherwise), e.g. on
-    /// another thread than the reader's; the error is the one reading would have reported.
-    pub fn decode_deferred(&mut self) -> Result<()> {
-        let Some(d) = self.deferred.take() else {
-            return Ok(());
-        };
-        match d.kind.decode(&self.raw) {
-            Ok(frame) => {
-                self.frame = frame;
-                Ok(())
-            }
-            Err(source) => Err(IngestError::Cdr {
-                path: d.path.to_path_buf(),
-                place: d.place,
-                topic: self.topic.clone(),
-                log_time: Secs(self.log_time_ns),
-                type_name: d.kind.type_name(),
-                source,
-            }),
-        }
-    }
 }
 
 /// A time in ns since the epoch, shown as seconds with nanosecond digits: `1700000000.500000000 s`.
@@ -314,12 +280,8 @@ pub(crate) struct Ctx {
     pub topics: Topics,
     warned_topics: HashSet<String>,
     warnings: Vec<String>,
-    /// MCAP messages are not decoded while reading ([`BagReader::defer_decoding`]).
-    pub(crate) defer_decode: bool,
-    /// Buffers of consumed messages' `raw` bytes handed back ([`BagReader::recycle_raw`]),
-    /// small and large apart ([`RAW_LARGE`]): a position's buffer taken for a sample chunk
-    /// was grown into fresh memory, and the chunk's buffer taken for a position idled.
-    raw_spare: [Vec<Vec<u8>>; 2],
+    /// Where the messages' `raw` buffers come from.
+    pool: BufferPool,
 }
 
 impl Ctx {
@@ -347,25 +309,13 @@ impl Ctx {
         self.warnings.push(line);
     }
 
-    /// A copy of `bytes` in a recycled buffer of its size class when there is one.
+    /// A copy of `bytes` in a buffer from the pool.
     pub(crate) fn raw_copy(&mut self, bytes: &[u8]) -> Vec<u8> {
-        match self.raw_spare[usize::from(bytes.len() >= RAW_LARGE)].pop() {
-            Some(mut v) => {
-                v.clear();
-                v.extend_from_slice(bytes);
-                v
-            }
-            None => bytes.to_vec(),
-        }
+        let mut v = self.pool.bytes().take(bytes.len());
+        v.extend_from_slice(bytes);
+        v
     }
 }
-
-/// Recycled `raw` buffers kept at most, per size class.
-const RAW_SPARE_MAX: usize = 4096;
-
-/// `raw` buffers of at least this many bytes are recycled as large ones (sample chunks;
-/// positions are about a hundred bytes).
-const RAW_LARGE: usize = 1024;
 
 /// Whether ROS type name `found` names `expected` (`pkg/msg/Type`): rosbag2 writes the full
 /// form, ROS 1 style writers (and `mcap_ros2`'s examples) the short `pkg/Type`; both are the
@@ -472,8 +422,7 @@ pub fn open_bag(path: &Path, topics: &Topics) -> Result<BagReader> {
         topics: topics.clone(),
         warned_topics: HashSet::new(),
         warnings: Vec::new(),
-        defer_decode: false,
-        raw_spare: [Vec::new(), Vec::new()],
+        pool: BufferPool::default(),
     };
     let mut reader = BagReader {
         ctx,
@@ -543,22 +492,10 @@ impl BagReader {
         self.bytes_before_current + current.unwrap_or(0)
     }
 
-    /// With `on`, messages of MCAP files come undecoded: `raw` read and checked as always,
-    /// the CDR decoding left to [`Received::decode_deferred`] (the replay decodes on a thread
-    /// of its own); a message that does not decode is then reported there, in its log-time
-    /// place, instead of while reading. (db3 rows are always decoded.)
-    pub fn defer_decoding(&mut self, on: bool) {
-        self.ctx.defer_decode = on;
-    }
-
-    /// Hands back the `raw` buffer of a consumed message for the messages to come: a reader
-    /// whose consumer frees them on another thread would otherwise fault in fresh memory for
-    /// every message (the replay's recorder hands them back).
-    pub fn recycle_raw(&mut self, buf: Vec<u8>) {
-        let spare = &mut self.ctx.raw_spare[usize::from(buf.capacity() >= RAW_LARGE)];
-        if spare.len() < RAW_SPARE_MAX && buf.capacity() > 0 {
-            spare.push(buf);
-        }
+    /// Takes the messages' `raw` buffers from `pool` (the driver's, which its consumers give
+    /// them back to) instead of a pool of the reader's own.
+    pub fn use_pool(&mut self, pool: BufferPool) {
+        self.ctx.pool = pool;
     }
 
     /// Warnings since the last call, one line each, for the caller to log.
@@ -760,22 +697,24 @@ pub(crate) fn missing_split(path: &Path) -> IngestError {
 mod tests {
     use super::*;
 
-    /// Reading with every message's raw buffer handed back at once gives the same messages,
-    /// raw bytes included, as reading without (the demo bag: accelerometer chunks and
-    /// positions of different sizes share the recycled buffers).
+    /// Reading with every message's raw buffer handed back to the reader's pool at once gives
+    /// the same messages, raw bytes included, as reading without (the demo bag:
+    /// accelerometer chunks and positions of different sizes share the recycled buffers).
     #[test]
     fn recycled_raw_buffers_hold_exactly_their_message() {
         let bag = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/demo.mcap");
         let topics = Topics::default();
         let read = |recycle: bool| {
             let mut r = open_bag(&bag, &topics).unwrap();
+            let pool = BufferPool::new();
+            r.use_pool(pool.clone());
             let mut out = Vec::new();
             while let Some(item) = r.next_item() {
                 let mut m = item.unwrap();
                 if recycle {
                     let raw = std::mem::take(&mut m.raw);
                     out.push((m, raw.clone()));
-                    r.recycle_raw(raw);
+                    pool.bytes().give(raw);
                 } else {
                     let raw = m.raw.clone();
                     out.push((m, raw));

@@ -27,6 +27,20 @@ pub enum SignatureKind {
     Recurring,
 }
 
+impl std::fmt::Display for SignatureKind {
+    /// In words, as the report and the summary table say it: `wheel out-of-round, order 6`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SignatureKind::GearMesh => write!(f, "gear mesh"),
+            SignatureKind::WheelOutOfRound { order } => {
+                write!(f, "wheel out-of-round, order {order}")
+            }
+            SignatureKind::WheelFlat { order } => write!(f, "wheel flat, order {order}"),
+            SignatureKind::Recurring => write!(f, "recurring on most sections, unexplained"),
+        }
+    }
+}
+
 /// A learned vehicle signature on one sensor.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Signature {

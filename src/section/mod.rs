@@ -345,12 +345,6 @@ struct Piece {
     len: usize,
 }
 
-impl Drop for ChunkSamples {
-    fn drop(&mut self) {
-        crate::msg::sample_buffers::give(std::mem::take(&mut self.samples));
-    }
-}
-
 impl Piece {
     fn samples(&self) -> &[f32] {
         &self.chunk.samples[self.offset..self.offset + self.len]
@@ -1352,7 +1346,7 @@ impl Assembler {
         let w = self.opts.track_smoothing_s;
         // The passage's fixes plus the smoothing margin either side.
         let lo = pos.partition_point(|p| p.t < t_a - w).saturating_sub(1);
-        let hi = (pos.partition_point(|p| p.t <= t_b + w) + 1).min(pos.len());
+        let hi = (pos.partition_point(|p| p.t < t_b) + 1).min(pos.len());
         let offset = match info.location {
             Location::AxleBox => self.line.vehicle.wheelset_offsets_m[info.wheelset as usize - 1],
             Location::Rail => 0.0,

@@ -65,18 +65,11 @@ struct Read {
 }
 
 fn read_all(path: &Path) -> Read {
-    read_all_with(path, false)
-}
-
-/// [`read_all`], with the decoding deferred (`BagReader::defer_decoding`) and done after
-/// reading each message (`Received::decode_deferred`) when `deferred`.
-fn read_all_with(path: &Path, deferred: bool) -> Read {
     let mut reader = open_bag(path, &Topics::default()).unwrap();
-    reader.defer_decoding(deferred);
     let mut items = Vec::new();
     let mut errors = Vec::new();
     while let Some(item) = reader.next_item() {
-        match item.and_then(|mut r| r.decode_deferred().map(|()| r)) {
+        match item {
             Ok(r) => items.push(r),
             Err(e) => errors.push(e),
         }
@@ -591,15 +584,8 @@ fn undecodable_cdr_in_one_message_is_reported_and_the_rest_delivered() {
         rec.write_raw(topic, ty, &schema, *t, *t, data).unwrap();
     }
     rec.finish().unwrap();
-    // Decoded while reading, and decoded after it (as the replay's decoding thread does): the
-    // same messages, the same error line.
     let read = read_all(&path);
-    let later = read_all_with(&path, true);
     // (Compared as written: the chunks' NaN chainage is not equal to itself.)
-    assert_eq!(as_written(&later.items), as_written(&read.items));
-    assert!(later.items.iter().all(|r| r.deferred.is_none()));
-    assert_eq!(later.errors.len(), 1);
-    assert_eq!(one_line(&later.errors[0]), one_line(&read.errors[0]));
     let mut expected = all.clone();
     expected.remove(20);
     assert_eq!(as_written(&read.items), expected);

@@ -10,6 +10,8 @@ mod record;
 mod sim;
 // replay: the whole pipeline against simulated truth, damaged bags, bad configuration.
 mod replay;
+// monitor: the core fed from memory equals replay, whatever the chunking; silence; siblings.
+mod monitor;
 // fe: CHN60 section, hexahedron, assembly, eigen-solvers against closed forms
 mod fe;
 // fe_model: the coupled wheelset–track model (coarse): CD phenomenon, stability, trends, cache

@@ -2,7 +2,8 @@
 //! bags, and bad configuration, through the library and through the `corrmon` binary.
 
 use corrmon::config::{Libraries, Line};
-use corrmon::pipeline::{self, ReplayOptions, SectionRecord};
+use corrmon::monitor::SectionRecord;
+use corrmon::replay::{self as pipeline, ReplayOptions};
 use corrmon::record::Recorder;
 use corrmon::sim::{self, SimMessage, Truth};
 use std::path::{Path, PathBuf};
@@ -48,11 +49,12 @@ fn replay(bag: &Path, line: &Path, out: &Path) -> pipeline::ReplayOutcome {
         bag: bag.to_path_buf(),
         line: line.to_path_buf(),
         out: out.to_path_buf(),
-        config_dir: None,
+        libs: Libraries::builtin().unwrap(),
         topics: Default::default(),
         progress: false,
         record: true,
         modes: None,
+        monitor: Default::default(),
     };
     pipeline::replay(&opts).unwrap()
 }

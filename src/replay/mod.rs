@@ -1,0 +1,478 @@
+//! `corrmon replay`: a recorded bag through the monitor core into the run's output files.
+//!
+//! Role: driver (file I/O, threads, channels). Source (an MCAP file or a rosbag2 directory,
+//! read and decoded on a thread of its own, a few batches ahead) → [`Monitor`] (on the calling
+//! thread) with its analysis jobs run by up to four worker threads → sinks: `run.mcap` (the
+//! inputs as received and every published output, written by a recorder thread), then
+//! `sections.jsonl`, `alerts.jsonl`, `modes.json`, `report.md` and the summary table from the
+//! monitor's final state (see [`outputs`]). Warning and error lines go to stderr as they
+//! happen. The buffers of a run come from one [`BufferPool`]: the reader copies raw messages
+//! into its byte buffers and the recorder gives them back; the assembler's passage buffers
+//! come from it and the workers give them back.
+
+pub mod outputs;
+
+use crate::buffers::BufferPool;
+use crate::config::{ConfigError, Libraries, Line};
+use crate::ingest::{self, Frame, IngestError, Topics};
+use crate::judge::signatures::Signature;
+use crate::monitor::{
+    Done, Event, Input, Job, Monitor, MonitorOptions, MonitorSetup, RunCounts, SectionRecord,
+};
+use crate::msg::{AccelChunk, CorrugationAlert, DiagnosticArray, SectionSpectrum, TrackPosition};
+use crate::record::Recorder;
+use crate::spectra::Analyser;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+
+/// Output topic of per-section spectra.
+pub const SPECTRA_TOPIC: &str = "/corrmon/section_spectra";
+/// Output topic of alerts (contract §2).
+pub const ALERTS_TOPIC: &str = "/corrmon/alerts";
+/// Diagnostics topic (contract §2).
+pub const DIAGNOSTICS_TOPIC: &str = "/diagnostics";
+
+/// Errors of a replay, classified for exit codes by `main`.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// Bad arguments or configuration.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Input unreadable ([`IngestError::is_damage`]), or not a bag at all / missing.
+    #[error("{0}")]
+    Input(IngestError),
+    /// Output cannot be written (the --out argument is unusable).
+    #[error("{path}: {message}")]
+    Output { path: String, message: String },
+}
+
+pub(crate) fn out_err(path: &Path, e: impl std::fmt::Display) -> ReplayError {
+    ReplayError::Output {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Options of `corrmon replay`.
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    pub bag: PathBuf,
+    pub line: PathBuf,
+    pub out: PathBuf,
+    /// The vehicle and track-form libraries and analysis settings (loaded once by the caller).
+    pub libs: Libraries,
+    pub topics: Topics,
+    /// Show a progress bar on stderr (hidden anyway when stderr is not a terminal).
+    pub progress: bool,
+    /// Write run.mcap (benchmarks may switch it off).
+    pub record: bool,
+    /// Mode tables of the line's sections (FE eigen-solver): computed or loaded from the
+    /// cache at start and matched by the judge; None switches mode matching off.
+    pub modes: Option<crate::modes::ModesOptions>,
+    pub monitor: MonitorOptions,
+}
+
+/// What a replay produced (the monitor's final state and the run's lines).
+#[derive(Debug, Default)]
+pub struct ReplayOutcome {
+    pub sections: Vec<SectionRecord>,
+    pub alerts: Vec<CorrugationAlert>,
+    /// Alerts withdrawn during the run (level none), in order.
+    pub withdrawals: Vec<CorrugationAlert>,
+    pub signatures: Vec<Signature>,
+    /// Input damage reported while reading (exit 3 when non-empty).
+    pub input_errors: Vec<String>,
+    pub warnings: Vec<String>,
+    pub messages_read: u64,
+}
+
+/// Items per batch sent from the reading thread.
+const READ_BATCH: usize = 32;
+/// Messages per batch sent to the recorder thread (a wake-up per message cost more than
+/// copying it).
+const REC_BATCH: usize = 64;
+
+/// One item read from the bag (None: the end), with the reader's warnings raised while
+/// reading it and the bytes read so far.
+struct ReadItem {
+    item: Option<ingest::Result<ingest::Received>>,
+    warnings: Vec<String>,
+    bytes_done: u64,
+}
+
+/// The reading thread and its channels.
+struct Reading {
+    /// What was read, in batches.
+    items: mpsc::Receiver<Vec<ReadItem>>,
+    /// The bag's size (bytes), once opened, or why it could not be opened.
+    opened: mpsc::Receiver<ingest::Result<u64>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Reading {
+    /// Opens `bag` and reads it on a new thread, up to eight batches ahead of the consumer.
+    /// It starts before the configuration is parsed, so that the bag is opened and the first
+    /// batches read meanwhile (a bad configuration still ends the run first).
+    fn start(bag: PathBuf, topics: Topics, pool: BufferPool) -> Reading {
+        let (item_tx, items) = mpsc::sync_channel::<Vec<ReadItem>>(8);
+        let (opened_tx, opened) = mpsc::channel();
+        let thread = std::thread::spawn(move || {
+            let mut reader = match ingest::open_bag(&bag, &topics) {
+                Ok(r) => r,
+                Err(e) => {
+                    let _ = opened_tx.send(Err(e));
+                    return;
+                }
+            };
+            reader.use_pool(pool);
+            if opened_tx.send(Ok(reader.bytes_total())).is_err() {
+                return;
+            }
+            let mut batch = Vec::with_capacity(READ_BATCH);
+            loop {
+                let item = reader.next_item();
+                let end = item.is_none();
+                batch.push(ReadItem {
+                    item,
+                    warnings: reader.take_warnings(),
+                    bytes_done: reader.bytes_done(),
+                });
+                if end || batch.len() == READ_BATCH {
+                    let full = std::mem::replace(&mut batch, Vec::with_capacity(READ_BATCH));
+                    // The consumer gone (a bad configuration, say): stop.
+                    if item_tx.send(full).is_err() || end {
+                        break;
+                    }
+                }
+            }
+        });
+        Reading {
+            items,
+            opened,
+            thread: Some(thread),
+        }
+    }
+
+    /// Waits for the bag to be opened: its size in bytes, or the error opening it.
+    fn opened(&self) -> ingest::Result<u64> {
+        // The thread ended without a word: it panicked; `join` tells.
+        self.opened.recv().unwrap_or(Ok(0))
+    }
+
+    /// Waits for the thread to end (after the last batch); Err with a panic's payload.
+    fn join(&mut self) -> std::thread::Result<()> {
+        self.thread.take().map(|t| t.join()).unwrap_or(Ok(()))
+    }
+}
+
+impl Drop for Reading {
+    /// A run that ends early (a bad configuration) does not wait for the thread: with the
+    /// batches' receiver gone, its next send fails and it returns.
+    fn drop(&mut self) {
+        drop(std::mem::replace(&mut self.items, mpsc::sync_channel(0).1));
+        self.thread.take();
+    }
+}
+
+/// What goes into run.mcap.
+enum ToRecord {
+    /// An input message as received.
+    Input {
+        accel: bool,
+        topic: String,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+        raw: Vec<u8>,
+    },
+    Spectrum(Box<SectionSpectrum>),
+    Alert(Box<CorrugationAlert>),
+    Diagnostics(Box<DiagnosticArray>),
+}
+
+/// The recorder thread: writes what it is sent, gives the inputs' buffers back to the pool;
+/// returns the recorder and the first error.
+fn record_thread(
+    mut rec: Recorder,
+    rx: mpsc::Receiver<Vec<ToRecord>>,
+    pool: BufferPool,
+) -> (Recorder, Option<String>) {
+    let accel_schema = <AccelChunk as crate::msg::RosMessage>::schema_text();
+    let position_schema = <TrackPosition as crate::msg::RosMessage>::schema_text();
+    let mut first_error: Option<String> = None;
+    for batch in rx.iter() {
+        for r in batch {
+            let res = match r {
+                ToRecord::Input {
+                    accel,
+                    topic,
+                    log_time_ns,
+                    publish_time_ns,
+                    raw,
+                } => {
+                    let (type_name, schema) = if accel {
+                        (<AccelChunk as crate::msg::RosMessage>::TYPE_NAME, &accel_schema)
+                    } else {
+                        (
+                            <TrackPosition as crate::msg::RosMessage>::TYPE_NAME,
+                            &position_schema,
+                        )
+                    };
+                    let res = rec.write_raw(
+                        &topic,
+                        type_name,
+                        schema,
+                        log_time_ns,
+                        publish_time_ns,
+                        &raw,
+                    );
+                    pool.bytes().give(raw);
+                    res
+                }
+                ToRecord::Spectrum(m) => {
+                    let t = m.header.stamp.as_nanos();
+                    rec.write(SPECTRA_TOPIC, t, t, &*m)
+                }
+                ToRecord::Alert(m) => {
+                    let t = m.header.stamp.as_nanos();
+                    rec.write(ALERTS_TOPIC, t, t, &*m)
+                }
+                ToRecord::Diagnostics(m) => {
+                    let t = m.header.stamp.as_nanos();
+                    rec.write(DIAGNOSTICS_TOPIC, t, t, &*m)
+                }
+            };
+            if let Err(e) = res {
+                first_error.get_or_insert(e.to_string());
+            }
+        }
+    }
+    (rec, first_error)
+}
+
+/// Runs the replay. Lines of warnings and input errors go to stderr as they happen.
+pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
+    let pool = BufferPool::new();
+    let mut reading = Reading::start(opts.bag.clone(), opts.topics.clone(), pool.clone());
+    let libs = &opts.libs;
+    let line = Line::load(&opts.line, libs)?;
+    if opts.modes.is_some() {
+        crate::modes::check_line(&line, &opts.line.display().to_string())?;
+    }
+    let bytes_total = match reading.opened() {
+        Ok(n) => n,
+        Err(e) => {
+            // A damaged file (exit 3) still gets its (empty) outputs, as every other exit-3
+            // run does: a consumer finds the files and the error line, not a missing directory.
+            if e.is_damage() && std::fs::create_dir_all(&opts.out).is_ok() {
+                for f in ["sections.jsonl", "alerts.jsonl"] {
+                    let _ = std::fs::write(opts.out.join(f), "");
+                }
+            }
+            return Err(ReplayError::Input(e));
+        }
+    };
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| out_err(&opts.out, format!("cannot create output directory: {e}")))?;
+    let line_modes = opts.modes.as_ref().map(|m| {
+        let mut m = m.clone();
+        m.progress = opts.progress;
+        crate::modes::line_modes(&line, &m)
+    });
+    let mode_tables = line_modes
+        .as_ref()
+        .map(|lm| lm.judge_tables())
+        .unwrap_or_default();
+    let mcap_path = opts.out.join("run.mcap");
+    let recorder = if opts.record {
+        Some(
+            Recorder::create(&mcap_path, crate::record::RUN_COMPRESSION)
+                .map_err(|e| out_err(&mcap_path, e))?,
+        )
+    } else {
+        None
+    };
+    let bar = outputs::progress_bar(opts.progress, bytes_total);
+    let print = |s: &str| bar.suspend(|| eprintln!("{s}"));
+
+    let mut monitor = Monitor::new(MonitorSetup {
+        line: line.clone(),
+        analysis: libs.analysis.clone(),
+        mode_tables,
+        pool: pool.clone(),
+        options: opts.monitor.clone(),
+    });
+    let mut outcome = ReplayOutcome::default();
+    let mut rec_error: Option<String> = None;
+    let n_workers = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .clamp(1, 4);
+    let (job_tx, job_rx) = mpsc::channel::<Job>();
+    let job_rx = std::sync::Mutex::new(job_rx);
+    let (done_tx, done_rx) = mpsc::channel::<Done>();
+    let (rec_tx, rec_rx) = mpsc::sync_channel::<Vec<ToRecord>>(16);
+    let mut to_record: Vec<ToRecord> = Vec::with_capacity(REC_BATCH);
+    let recording = recorder.is_some();
+    let mut recorder_back = None;
+    std::thread::scope(|scope| {
+        let rec_thread = recorder.map(|rec| {
+            let pool = pool.clone();
+            scope.spawn(move || record_thread(rec, rec_rx, pool))
+        });
+        for _ in 0..n_workers {
+            let (job_rx, done_tx) = (&job_rx, done_tx.clone());
+            let settings = &libs.analysis.spectra;
+            scope.spawn(move || {
+                let mut analyser = Analyser::new();
+                // While the reader gets to the end of the first section.
+                analyser.prepare(settings);
+                loop {
+                    let next = job_rx.lock().map(|rx| rx.recv());
+                    let Ok(Ok(job)) = next else { break };
+                    if done_tx.send(job.run(&mut analyser)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(done_tx);
+        let mut outstanding = 0usize;
+        // Hands out the monitor's jobs, takes the results in, sends the events to the sinks.
+        let turn = |monitor: &mut Monitor,
+                        outstanding: &mut usize,
+                        to_record: &mut Vec<ToRecord>,
+                        outcome: &mut ReplayOutcome,
+                        wait: bool| {
+            while let Some(job) = monitor.poll_job() {
+                *outstanding += 1;
+                let _ = job_tx.send(job);
+            }
+            loop {
+                let done = if wait && *outstanding > 0 {
+                    done_rx.recv().ok()
+                } else {
+                    done_rx.try_recv().ok()
+                };
+                let Some(done) = done else { break };
+                *outstanding -= 1;
+                monitor.complete(done);
+            }
+            while let Some(ev) = monitor.poll_event() {
+                match ev {
+                    Event::Warning(w) => {
+                        print(&format!("warning: {w}"));
+                        outcome.warnings.push(w);
+                    }
+                    Event::Spectrum(m) if recording => to_record.push(ToRecord::Spectrum(m)),
+                    Event::Alert(a) if recording => to_record.push(ToRecord::Alert(a)),
+                    _ => {}
+                }
+            }
+            if to_record.len() >= REC_BATCH {
+                let _ = rec_tx.send(std::mem::replace(to_record, Vec::with_capacity(REC_BATCH)));
+            }
+        };
+        for batch in reading.items.iter() {
+            let mut bytes_done = None;
+            for read in batch {
+                match read.item {
+                    Some(Ok(r)) => {
+                        outcome.messages_read += 1;
+                        let accel = matches!(r.frame, Frame::Accel(_));
+                        let input = match r.frame {
+                            Frame::Accel(c) => Input::Accel(c),
+                            Frame::Position(p) => Input::Position(p),
+                        };
+                        if recording {
+                            to_record.push(ToRecord::Input {
+                                accel,
+                                topic: r.topic,
+                                log_time_ns: r.log_time_ns,
+                                publish_time_ns: r.publish_time_ns,
+                                raw: r.raw,
+                            });
+                        } else {
+                            pool.bytes().give(r.raw);
+                        }
+                        monitor.push(r.log_time_ns, input);
+                    }
+                    Some(Err(e)) => {
+                        let line = e.to_string();
+                        print(&format!("error: {line}"));
+                        outcome.input_errors.push(line);
+                    }
+                    None => {}
+                }
+                for w in read.warnings {
+                    print(&format!("warning: {w}"));
+                    outcome.warnings.push(w);
+                }
+                bytes_done = Some(read.bytes_done);
+            }
+            turn(&mut monitor, &mut outstanding, &mut to_record, &mut outcome, false);
+            // Once per batch (the bar takes a lock and the time per update).
+            if let Some(b) = bytes_done {
+                bar.set_position(b);
+            }
+        }
+        if let Err(panic) = reading.join() {
+            let line = format!(
+                "{}: internal error while reading ({}); reading stopped there",
+                opts.bag.display(),
+                crate::monitor::analysis::panic_text(&*panic)
+            );
+            print(&format!("error: {line}"));
+            outcome.input_errors.push(line);
+        }
+        monitor.finish();
+        while !monitor.is_idle() {
+            turn(&mut monitor, &mut outstanding, &mut to_record, &mut outcome, true);
+        }
+        turn(&mut monitor, &mut outstanding, &mut to_record, &mut outcome, false);
+        drop(job_tx);
+        if recording {
+            let counts = RunCounts {
+                messages_read: outcome.messages_read,
+                input_errors: outcome.input_errors.len(),
+                ..monitor.counts()
+            };
+            let diag = crate::monitor::judging::diagnostics(
+                &line,
+                "corrmon: replay",
+                &counts,
+                monitor.last_receive_ns(),
+            );
+            to_record.push(ToRecord::Diagnostics(Box::new(diag)));
+            let _ = rec_tx.send(std::mem::take(&mut to_record));
+        }
+        drop(rec_tx);
+        if let Some(h) = rec_thread {
+            match h.join() {
+                Ok((rec, err)) => {
+                    recorder_back = Some(rec);
+                    if let Some(e) = err {
+                        rec_error.get_or_insert(e);
+                    }
+                }
+                Err(_) => {
+                    rec_error.get_or_insert("the recorder stopped".into());
+                }
+            }
+        }
+    });
+    bar.finish_and_clear();
+    outcome.sections = monitor.records();
+    outcome.alerts = monitor.alerts();
+    outcome.withdrawals = monitor.withdrawals().to_vec();
+    outcome.signatures = monitor.signatures();
+    if let Some(rec) = recorder_back {
+        if let Err(e) = rec.finish() {
+            rec_error.get_or_insert(e.to_string());
+        }
+    }
+    if let Some(e) = rec_error {
+        return Err(out_err(&mcap_path, e));
+    }
+    outputs::write_all(opts, &line, line_modes.as_ref(), &outcome)?;
+    Ok(outcome)
+}
