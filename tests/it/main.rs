@@ -14,3 +14,5 @@ mod replay;
 mod fe;
 // fe_model: the coupled wheelset–track model (coarse): CD phenomenon, stability, trends, cache
 mod fe_model;
+// tidy: architecture invariants read off src/ (pure fe/ and dsp/, unsafe, length, docs, exit)
+mod tidy;
