@@ -16,3 +16,5 @@ mod monitor;
 mod fe;
 // fe_model: the coupled wheelset–track model (coarse): CD phenomenon, stability, trends, cache
 mod fe_model;
+// tidy: architecture invariants read off src/ (pure fe/ and dsp/, unsafe, length, docs, exit)
+mod tidy;
