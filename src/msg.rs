@@ -117,6 +117,8 @@ pub struct CorrugationAlert {
 }
 
 impl CorrugationAlert {
+    /// A withdrawal: the earlier alert with this `alert_id` no longer stands.
+    pub const LEVEL_NONE: u8 = 0;
     pub const LEVEL_ADVISORY: u8 = 1;
     pub const LEVEL_WARNING: u8 = 2;
     pub const LEVEL_CRITICAL: u8 = 3;

@@ -1,3 +1,4 @@
+uint8 LEVEL_NONE=0                 # a withdrawal: the earlier alert with this alert_id no longer stands
 uint8 LEVEL_ADVISORY=1
 uint8 LEVEL_WARNING=2
 uint8 LEVEL_CRITICAL=3

@@ -634,3 +634,6 @@ fn record_key(p: &Passage) -> RecordKey {
     )
 }
 mod shim;
+
+#[cfg(test)]
+mod tests;

@@ -71,7 +71,8 @@ def _check_values(topic: str, typename: str, v: dict) -> None:
         speed = f(v["speed_mps"])
         assert math.isfinite(speed) and speed >= 0, f"{where}: speed_mps {speed}"
     elif typename == "corrmon_msgs/msg/CorrugationAlert":
-        assert v["level"] in (1, 2, 3), f"{where}: level {v['level']}"
+        # 0 (LEVEL_NONE) is a withdrawal of the alert with the same alert_id (contract §1).
+        assert v["level"] in (0, 1, 2, 3), f"{where}: level {v['level']}"
         risk = f(v["risk_score"])
         assert 0.0 <= risk <= 1.0, f"{where}: risk_score {risk}"
         assert f(v["chainage_start_m"]) <= f(v["chainage_end_m"]), where
