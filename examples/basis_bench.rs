@@ -47,8 +47,8 @@ fn main() {
         let libs = corrmon::config::Libraries::builtin().expect("built-in libraries");
         let form = &libs.track_forms.forms["dtvi2_short_sleeper"];
         let inputs = corrmon::fe::model::SectionInputs {
-            track_form: form,
-            vehicle: &vehicle,
+            track: corrmon::modes::track_inputs(form).expect("complete track form"),
+            vehicle: corrmon::modes::vehicle_inputs(&vehicle),
             curve: None,
             superelevation_m: 0.0,
             speed_mps: 80.0 / 3.6,

@@ -1,7 +1,8 @@
 //! Contact geometry of the coupled model for every section of a line (no eigen-solve):
 //! `cargo run --release --example contact_geometry -- LINE.yaml`.
-use corrmon::config::{Geometry, Libraries, Line, Rail, Side};
-use corrmon::fe::model::{build_model, ModelOptions, SectionInputs};
+use corrmon::config::{Libraries, Line};
+use corrmon::fe::model::{build_model, ModelOptions};
+use corrmon::modes;
 
 fn main() {
     let path = std::env::args()
@@ -10,23 +11,12 @@ fn main() {
     let libs = Libraries::builtin().expect("built-in libraries");
     let line = Line::load(std::path::Path::new(&path), &libs).expect("line");
     for s in &line.sections {
-        let curve = match s.geometry {
-            Geometry::Tangent => None,
-            Geometry::Curve { radius_m, .. } => Some((
-                radius_m,
-                if s.rail_for_side(Side::Left) == Rail::Outer {
-                    Side::Left
-                } else {
-                    Side::Right
-                },
-            )),
-        };
-        let inputs = SectionInputs {
-            track_form: &s.track_form,
-            vehicle: &line.vehicle,
-            curve,
-            superelevation_m: s.superelevation_mm * 1e-3,
-            speed_mps: s.speed_limit_kmh / 3.6,
+        let inputs = match modes::section_inputs(&line.vehicle, s) {
+            Ok(i) => i,
+            Err(e) => {
+                println!("{}: {e}", s.id);
+                continue;
+            }
         };
         let t = std::time::Instant::now();
         match build_model(&inputs, &ModelOptions::default()) {
@@ -43,7 +33,7 @@ fn main() {
                     println!(
                         "  {:?} ({}): x {:+.1} mm, angle {:+.1}°, r {:.2} mm, N {:.1} kN, k_H {:.3e}",
                         c.side,
-                        s.rail_for_side(c.side),
+                        s.rail_for_side(modes::config_side(c.side)),
                         c.position[0] * 1e3,
                         c.contact_angle_deg,
                         c.rolling_radius_m * 1e3,

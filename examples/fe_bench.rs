@@ -186,8 +186,8 @@ pub fn rails_on_supports(bays: usize) -> Result<BenchModel, FeError> {
 /// case μ 0.4 with both wheels saturated laterally (creep direction derived), as
 /// `SectionSolver::weights` computes them.
 fn suzhou(coarse: bool) -> Result<(BenchModel, Vec<f64>), Box<dyn std::error::Error>> {
-    use corrmon::config::Side;
     use corrmon::fe::contact::{creep_direction, CreepComponent};
+    use corrmon::fe::inputs::Side;
     use corrmon::fe::model::{build_model, ModelOptions};
     use corrmon::fe::substructure::Group;
     let opts = if coarse {

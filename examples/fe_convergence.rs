@@ -3,8 +3,8 @@
 //! default mesh against one refinement at a time — wheels 24 → 32 circumferential divisions,
 //! rail layers per bay 4 → 6 — and the coarse mesh, three models at a time.
 //! `cargo run --release --example fe_convergence`.
-use corrmon::config::Side;
 use corrmon::fe::contact::CreepComponent;
+use corrmon::fe::inputs::Side;
 use corrmon::fe::model::{build_model, Case, ModelOptions, SectionSolver};
 
 mod common;

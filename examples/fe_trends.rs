@@ -2,8 +2,9 @@
 //! damping full, creep derived): fastener vertical and lateral stiffness ×0.5 / ×2, steel-spring
 //! vertical and lateral stiffness ×0.5 / ×2, μ 0.2…0.6. Prints the most unstable mode of each
 //! variant. `cargo run --release --example fe_trends [coarse|default]`.
-use corrmon::config::{Libraries, Side};
+use corrmon::config::Libraries;
 use corrmon::fe::contact::CreepComponent;
+use corrmon::fe::inputs::Side;
 use corrmon::fe::model::{build_model, Case, ModelOptions, SectionInputs, SectionSolver};
 
 fn main() {
@@ -27,8 +28,8 @@ fn main() {
     };
     let run = |label: &str, form: &corrmon::config::TrackForm, mus: &[f64]| {
         let inputs = SectionInputs {
-            track_form: form,
-            vehicle: &vehicle,
+            track: corrmon::modes::track_inputs(form).expect("complete track form"),
+            vehicle: corrmon::modes::vehicle_inputs(&vehicle),
             curve: Some((350.0, Side::Right)),
             superelevation_m: 0.12,
             speed_mps: 50.0 / 3.6,

@@ -9,6 +9,7 @@ use corrmon::config::Libraries;
 use corrmon::fe::assemble::from_triplets;
 use corrmon::fe::eigen::{lanczos, LanczosOptions};
 use corrmon::fe::track::{TrackMeshOptions, TrackModel};
+use corrmon::modes::track_inputs;
 use std::time::Instant;
 
 fn modes(t: &TrackModel, n: usize) -> (Vec<f64>, f64) {
@@ -27,10 +28,11 @@ fn main() {
         Some("sizes") => {
             for (key, f) in forms {
                 let t0 = Instant::now();
-                let t = TrackModel::build(f, &TrackMeshOptions::default()).unwrap();
+                let t = TrackModel::build(&track_inputs(f).unwrap(), &TrackMeshOptions::default())
+                    .unwrap();
                 let dt = t0.elapsed().as_secs_f64();
-                let rails = t.rail_dofs(corrmon::config::Side::Left).len()
-                    + t.rail_dofs(corrmon::config::Side::Right).len();
+                let rails = t.rail_dofs(corrmon::fe::inputs::Side::Left).len()
+                    + t.rail_dofs(corrmon::fe::inputs::Side::Right).len();
                 println!(
                     "{key:22} {:6} free DOF (rails {rails}, support {}), length {:.2} m, build {dt:.2} s",
                     t.sub.n_dof,
@@ -43,7 +45,11 @@ fn main() {
             let key = &args[2];
             let n: usize = args[3].parse().unwrap();
             let t0 = Instant::now();
-            let t = TrackModel::build(&forms[key], &TrackMeshOptions::default()).unwrap();
+            let t = TrackModel::build(
+                &track_inputs(&forms[key]).unwrap(),
+                &TrackMeshOptions::default(),
+            )
+            .unwrap();
             let tb = t0.elapsed().as_secs_f64();
             let (f, te) = modes(&t, n);
             println!(
@@ -70,7 +76,7 @@ fn main() {
             ];
             let mut reference: Option<Vec<f64>> = None;
             for (name, o) in cases {
-                let t = TrackModel::build(&forms[key], &o).unwrap();
+                let t = TrackModel::build(&track_inputs(&forms[key]).unwrap(), &o).unwrap();
                 let (f, te) = modes(&t, n);
                 let band: Vec<f64> = f.iter().copied().filter(|&x| x <= 1200.0).collect();
                 match &reference {

@@ -3,9 +3,10 @@
 //! share of kinetic energy in the wheel webs/rims; circumferential-division convergence.
 //! Run: `cargo run --release --example wheelset_modes [vehicle] [N...]`.
 
-use corrmon::config::{Libraries, Side};
+use corrmon::config::Libraries;
 use corrmon::fe::assemble::{from_triplets, mul_vec};
 use corrmon::fe::eigen::{lanczos, LanczosOptions};
+use corrmon::fe::inputs::Side;
 use corrmon::fe::wheelset::{
     harmonic_fractions, WheelsetMeshOptions, WheelsetModel, WheelsetPlacement,
 };
@@ -23,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         vec![24]
     };
     let lib = Libraries::builtin()?;
-    let v = &lib.vehicles.vehicles[&key];
+    let v = &corrmon::modes::vehicle_inputs(&lib.vehicles.vehicles[&key]);
     for &n in &ns {
         let opts = WheelsetMeshOptions {
             circumferential: n,

@@ -3,7 +3,8 @@
 //! `examples/*.rs` and `examples/*/main.rs`).
 #![allow(dead_code)]
 
-use corrmon::config::{Libraries, Side, TrackForm, Vehicle};
+use corrmon::config::{Libraries, TrackForm, Vehicle};
+use corrmon::fe::inputs::Side;
 use corrmon::fe::model::SectionInputs;
 
 /// Track form and vehicle of the Suzhou case: SSFST DTVI2 floating slab, metro B.
@@ -16,10 +17,10 @@ pub fn suzhou_parts() -> (TrackForm, Vehicle) {
 }
 
 /// The Suzhou section: R 350 m with the outer rail on the right, 120 mm cant, 50 km/h.
-pub fn suzhou_inputs<'a>(form: &'a TrackForm, vehicle: &'a Vehicle) -> SectionInputs<'a> {
+pub fn suzhou_inputs(form: &TrackForm, vehicle: &Vehicle) -> SectionInputs {
     SectionInputs {
-        track_form: form,
-        vehicle,
+        track: corrmon::modes::track_inputs(form).expect("complete track form"),
+        vehicle: corrmon::modes::vehicle_inputs(vehicle),
         curve: Some((350.0, Side::Right)),
         superelevation_m: 0.12,
         speed_mps: 50.0 / 3.6,

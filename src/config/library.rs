@@ -316,43 +316,10 @@ impl TrackForm {
                 format!("must be in (0.9, 1.8) m, got {}", self.gauge_m),
             );
         }
-        let f = &self.fastener;
-        for (k, v) in [
-            (
-                "fastener.vertical_stiffness_n_per_m",
-                f.vertical_stiffness_n_per_m,
-            ),
-            (
-                "fastener.lateral_stiffness_n_per_m",
-                f.lateral_stiffness_n_per_m,
-            ),
-            (
-                "fastener.longitudinal_stiffness_n_per_m",
-                f.longitudinal_stiffness_n_per_m,
-            ),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return err(k, format!("must be a positive number, got {v}"));
-            }
-        }
-        for (k, v) in [
-            (
-                "fastener.vertical_damping_ns_per_m",
-                f.vertical_damping_ns_per_m,
-            ),
-            (
-                "fastener.lateral_damping_ns_per_m",
-                f.lateral_damping_ns_per_m,
-            ),
-            (
-                "fastener.longitudinal_damping_ns_per_m",
-                f.longitudinal_damping_ns_per_m,
-            ),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return err(k, format!("must be >= 0, got {v}"));
-            }
-        }
+        // The fastener's ranges (stiffnesses > 0, dashpots >= 0) are checked where they are
+        // used, by the FE model's inputs (`fe::inputs::FastenerInputs::validate`, run by
+        // `modes::check_line` before any computation: exit 2 naming the line file, the section,
+        // the form and the key); nothing else reads them.
         if let Some(r) = &self.rail_section {
             r.validate(file, key)?;
         }
@@ -930,11 +897,11 @@ young_modulus_pa: 2.1e11, poisson_ratio: 0.3}\n";
     }
 
     /// Every support parameter the FE track model reads (a quoted key with a unit suffix in
-    /// src/fe/track.rs) is a known key, so a known key can never be refused and a typo never
-    /// falls back to a default silently.
+    /// src/modes/inputs.rs, where the FE inputs are read from the track form) is a known key,
+    /// so a known key can never be refused and a typo never falls back to a default silently.
     #[test]
     fn known_support_parameters_cover_what_the_track_model_reads() {
-        let src = include_str!("../fe/track.rs");
+        let src = include_str!("../modes/inputs.rs");
         let suffixes = [
             "_pa",
             "_m",
@@ -961,7 +928,7 @@ young_modulus_pa: 2.1e11, poisson_ratio: 0.3}\n";
         for k in &read {
             assert!(
                 KNOWN_SUPPORT_PARAMETERS.contains(&k.as_str()),
-                "track.rs reads unknown key {k}"
+                "modes/inputs.rs reads unknown key {k}"
             );
         }
         for f in forms().forms.values() {

@@ -38,9 +38,9 @@
 //!
 //! Units: m, N, N/m, rad.
 
+use super::inputs::Side;
 use super::substructure::PointRef;
 use super::FeError;
-use crate::config::Side;
 use faer::sparse::Triplet;
 
 /// Linearised Hertz contact stiffness k_H = 1.5·N₀^(1/3)/G, N/m, for a static normal load

@@ -10,6 +10,7 @@ pub mod beam;
 pub mod contact;
 pub mod eigen;
 pub mod hex;
+pub mod inputs;
 pub mod model;
 pub mod mtx;
 pub mod projection;

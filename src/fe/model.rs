@@ -17,12 +17,12 @@ use super::contact::{
     self, ContactPair, CreepComponent, ProfileCurve, RigidContact, WheelRailProfiles,
 };
 use super::eigen::{modes_below, SliceOptions};
+use super::inputs::{Side, TrackInputs, VehicleInputs};
 use super::projection::Projection;
 use super::substructure::Group;
 use super::track::{TrackMeshOptions, TrackModel};
 use super::wheelset::{WheelsetMeshOptions, WheelsetModel, WheelsetPlacement};
 use super::FeError;
-use crate::config::{Side, TrackForm, Vehicle};
 use faer::sparse::{SparseColMat, Triplet};
 
 /// g, m/s².
@@ -74,11 +74,12 @@ impl ModelOptions {
     }
 }
 
-/// What the coupled model of a section is built from.
-#[derive(Debug, Clone)]
-pub struct SectionInputs<'a> {
-    pub track_form: &'a TrackForm,
-    pub vehicle: &'a Vehicle,
+/// What the coupled model of a section is built from (the driver's typed values,
+/// [`super::inputs`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionInputs {
+    pub track: TrackInputs,
+    pub vehicle: VehicleInputs,
     /// Curve radius (m) and the outer side; None on tangent track.
     pub curve: Option<(f64, Side)>,
     /// Superelevation, m.
@@ -172,17 +173,17 @@ pub fn wheel_loads(axle_load: f64, inputs: &SectionInputs, cg: f64, half_gauge: 
 
 /// Builds the coupled model of a section.
 pub fn build_model(inputs: &SectionInputs, opts: &ModelOptions) -> Result<Model, FeError> {
-    let track = TrackModel::build(inputs.track_form, &opts.track)?;
+    let track = TrackModel::build(&inputs.track, &opts.track)?;
     let ws_opts = WheelsetMeshOptions {
         circumferential: opts.wheel_divisions,
-        ..WheelsetMeshOptions::for_vehicle(inputs.vehicle)
+        ..WheelsetMeshOptions::for_vehicle(&inputs.vehicle)
     };
     let z_c = track.contact_z;
     let r0 = inputs.vehicle.wheel_radius_m;
     // Profiles: the rail heads in track axes, the wheels in the axle frame (from a wheelset
     // placed centred with its axle at the origin height r0 above y = 0).
     let probe = WheelsetModel::build(
-        inputs.vehicle,
+        &inputs.vehicle,
         &ws_opts,
         WheelsetPlacement {
             x: 0.0,
@@ -220,7 +221,7 @@ pub fn build_model(inputs: &SectionInputs, opts: &ModelOptions) -> Result<Model,
     let top = pl.rail.points.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
     let rigid = contact::curving_lateral_shift(&pl, &pr, inputs.curve, top + r0)?;
     let ws = WheelsetModel::build(
-        inputs.vehicle,
+        &inputs.vehicle,
         &ws_opts,
         WheelsetPlacement {
             x: rigid.lateral_shift,

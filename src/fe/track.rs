@@ -6,9 +6,9 @@
 //! Geometry (SI units, global axes of [`crate::fe::substructure`]): x lateral, positive toward
 //! the left rail ([`Side::Left`] is x > 0), y up, z along the track. Before cant each rail's
 //! foot underside is at y = 0 at its rail seat and the top of rail at y = 0.176 m. Each rail is
-//! tilted toward the track centre by the rail-seat cant (`support_parameters.rail_seat_cant_slope`,
+//! tilted toward the track centre by the rail-seat cant ([`TrackInputs::rail_seat_cant_slope`],
 //! default 1:40 = 0.025, the Chinese standard inclination) about the centre of its foot
-//! underside. The gauge (`form.gauge_m`) is measured between the running edges, the gauge-side
+//! underside. The gauge ([`TrackInputs::gauge_m`]) is measured between the running edges, the gauge-side
 //! points of the canted heads 16 mm below the top of rail (EN 13848-1 / GB/T definition);
 //! the rail offsets are solved from it.
 //!
@@ -17,7 +17,7 @@
 //! (z = (i + ½)·spacing), ends z = 0 and z = L fixed by elimination; the contact section
 //! `contact_z` = L/2 is mid-span between two seats (even `bays`) and the layers are refined
 //! there in two levels (factor `fine_factor` in the two bays next to it, half of it in the
-//! next two). Rail material from `form.rail_section` (E, ν, ρ), else steel 2.1e11 Pa, 0.3,
+//! next two). Rail material from [`TrackInputs::rail`] (E, ν, ρ), else steel 2.1e11 Pa, 0.3,
 //! 7850 kg/m³.
 //!
 //! Fasteners: per rail seat the form's vertical, lateral and longitudinal spring–dashpots act
@@ -25,8 +25,9 @@
 //! in proportion to their tributary widths (so a uniform pad's roll stiffness k_v·W²/12
 //! appears), each from the foot node to the support point below it (lever arm) or to ground.
 //!
-//! Supports ([`SupportKind`]; parameters from `support_parameters`, missing keys are a
-//! [`FeError::BadParameter`] naming the key):
+//! Supports ([`SupportInputs`](super::inputs::SupportInputs), typed per kind; every value is
+//! checked by [`TrackInputs::validate`] before meshing, a bad one is a
+//! [`FeError::BadParameter`] naming its library key):
 //! - short sleepers: one rigid block (6 DOF, mass and rotary inertia of the
 //!   length × height × width box) per rail seat, top at y = 0, on four corner bed springs
 //!   (vertical, lateral; longitudinal uses `bed_longitudinal_*` when given, else the lateral
@@ -63,11 +64,11 @@
 
 use super::assemble::{self, dof, Reduction, SolidMesh};
 use super::beam::{BeamLine, BeamSection};
-use super::hex::{HexKind, Material};
+use super::hex::HexKind;
+use super::inputs::{CheckedTrack, Side, Support, TrackInputs};
 use super::section::{self, SectionMesh};
 use super::substructure::{Group, PointRef, Substructure, SurfacePoint};
 use super::FeError;
-use crate::config::{Side, SupportKind, TrackForm};
 use faer::sparse::Triplet;
 
 /// Rail height of CHN60, m (GB/T 2585).
@@ -147,28 +148,6 @@ fn bad(name: &'static str, value: f64, allowed: &'static str) -> FeError {
         name,
         value,
         allowed,
-    }
-}
-
-/// A required positive support parameter.
-fn param(form: &TrackForm, key: &'static str) -> Result<f64, FeError> {
-    match form.support_parameter(key) {
-        Some(v) if v > 0.0 && v.is_finite() => Ok(v),
-        Some(v) => Err(bad(key, v, "> 0 (support_parameters)")),
-        None => Err(bad(
-            key,
-            f64::NAN,
-            "required support_parameters key is missing",
-        )),
-    }
-}
-
-/// An optional non-negative support parameter (damping).
-fn param_or(form: &TrackForm, key: &'static str, default: f64) -> Result<f64, FeError> {
-    match form.support_parameter(key) {
-        Some(v) if v >= 0.0 && v.is_finite() => Ok(v),
-        Some(v) => Err(bad(key, v, ">= 0 (support_parameters)")),
-        None => Ok(default),
     }
 }
 
@@ -499,84 +478,18 @@ impl RailPart {
 }
 
 impl TrackModel {
-    /// Builds the track model of `form` with mesh options `opts`.
-    pub fn build(form: &TrackForm, opts: &TrackMeshOptions) -> Result<TrackModel, FeError> {
-        if opts.bays < 4 || opts.bays % 2 != 0 {
-            return Err(bad("bays", opts.bays as f64, "even, >= 4"));
-        }
-        if opts.elements_per_bay < 2 || opts.elements_per_bay % 2 != 0 {
-            return Err(bad(
-                "elements_per_bay",
-                opts.elements_per_bay as f64,
-                "even, >= 2",
-            ));
-        }
-        if opts.support_elements_per_bay < 1 || opts.fine_factor < 1 {
-            return Err(bad(
-                "support_elements_per_bay / fine_factor",
-                opts.support_elements_per_bay.min(opts.fine_factor) as f64,
-                ">= 1",
-            ));
-        }
-        let spacing = form.fastener_spacing_m;
-        if !(spacing > 0.2 && spacing < 2.0) {
-            return Err(bad("fastener_spacing_m", spacing, "(0.2, 2.0) m"));
-        }
-        let gauge = form.gauge_m;
-        if !(gauge > 0.9 && gauge < 1.8) {
-            return Err(bad("gauge_m", gauge, "(0.9, 1.8) m"));
-        }
-        let cant = match form.support_parameter("rail_seat_cant_slope") {
-            None => 0.025,
-            Some(c) if (0.0..=0.1).contains(&c) => c,
-            Some(c) => return Err(bad("rail_seat_cant_slope", c, "[0, 0.1]")),
-        };
-        let mat = match &form.rail_section {
-            Some(r) => Material {
-                e: r.young_modulus_pa,
-                nu: r.poisson_ratio,
-                rho: r.density_kg_per_m3,
-            },
-            None => Material::STEEL,
-        };
-        mat.validate()?;
-        let f = &form.fastener;
-        for (name, v) in [
-            (
-                "fastener.vertical_stiffness_n_per_m",
-                f.vertical_stiffness_n_per_m,
-            ),
-            (
-                "fastener.lateral_stiffness_n_per_m",
-                f.lateral_stiffness_n_per_m,
-            ),
-            (
-                "fastener.longitudinal_stiffness_n_per_m",
-                f.longitudinal_stiffness_n_per_m,
-            ),
-        ] {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(bad(name, v, "> 0 N/m"));
-            }
-        }
-        for (name, v) in [
-            (
-                "fastener.vertical_damping_ns_per_m",
-                f.vertical_damping_ns_per_m,
-            ),
-            (
-                "fastener.lateral_damping_ns_per_m",
-                f.lateral_damping_ns_per_m,
-            ),
-            (
-                "fastener.longitudinal_damping_ns_per_m",
-                f.longitudinal_damping_ns_per_m,
-            ),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err(bad(name, v, ">= 0 N*s/m"));
-            }
-        }
+    /// Builds the track model of `inputs` with mesh options `opts`.
+    pub fn build(inputs: &TrackInputs, opts: &TrackMeshOptions) -> Result<TrackModel, FeError> {
+        // Every value checked first, by value ([`TrackInputs::validate`]), then meshed.
+        let CheckedTrack {
+            spacing,
+            gauge,
+            cant,
+            material: mat,
+            fastener: f,
+            support: support_inputs,
+        } = inputs.checked(opts)?;
+        let f = &f;
 
         let length = spacing * opts.bays as f64;
         let contact_z = length / 2.0;
@@ -625,28 +538,18 @@ impl TrackModel {
         // the support's material point (None: ground).
         type SupportFn = Box<dyn Fn(usize, usize, [f64; 3]) -> Option<PointRef>>;
         let seat_xs = [left.seat_x, right.seat_x];
-        let support: SupportFn = match form.support {
+        let support: SupportFn = match support_inputs {
             // A concrete slab with slab and foundation parameters: a continuous Timoshenko beam
             // (slab_width_m × slab_thickness_m) on discrete foundation springs and dashpots
             // under each rail seat; without them, a rigid base (Chen 2020 model 2).
-            SupportKind::ConcreteSlab
-                if form
-                    .support_parameter("foundation_vertical_stiffness_n_per_m")
-                    .is_some() =>
-            {
-                let t = param(form, "slab_thickness_m")?;
-                let w = param(form, "slab_width_m")?;
-                let sec = BeamSection::rectangle(
-                    param(form, "slab_young_modulus_pa")?,
-                    param(form, "slab_poisson_ratio")?,
-                    param(form, "slab_density_kg_per_m3")?,
-                    w,
-                    t,
-                )?;
-                let kv = param(form, "foundation_vertical_stiffness_n_per_m")?;
-                let cv = param(form, "foundation_vertical_damping_ns_per_m")?;
-                let kl = param(form, "foundation_lateral_stiffness_n_per_m")?;
-                let cl = param(form, "foundation_lateral_damping_ns_per_m")?;
+            Support::SlabOnFoundation {
+                t,
+                sec,
+                kv,
+                cv,
+                kl,
+                cl,
+            } => {
                 let pts = beam_points(0.0, length, spacing, opts.support_elements_per_bay, &seat_z);
                 let line = b.beam(&pts, 0.0, -t / 2.0, &sec)?;
                 for &z in &seat_z {
@@ -660,20 +563,17 @@ impl TrackModel {
                 }
                 Box::new(move |_, _, p| Some(beam_point(&line, nearest(&line, p[2]), p)))
             }
-            SupportKind::MonolithicSleepers | SupportKind::ConcreteSlab => Box::new(|_, _, _| None),
-            SupportKind::ShortSleepers => {
-                let mass = param(form, "sleeper_mass_kg")?;
-                let (ls, ws, hs) = (
-                    param(form, "sleeper_length_m")?,
-                    param(form, "sleeper_width_m")?,
-                    param(form, "sleeper_height_m")?,
-                );
-                let kv = param(form, "bed_vertical_stiffness_n_per_m")?;
-                let kl = param(form, "bed_lateral_stiffness_n_per_m")?;
-                let cv = param_or(form, "bed_vertical_damping_ns_per_m", 0.0)?;
-                let cl = param_or(form, "bed_lateral_damping_ns_per_m", 0.0)?;
-                let klong = param_or(form, "bed_longitudinal_stiffness_n_per_m", kl)?;
-                let clong = param_or(form, "bed_longitudinal_damping_ns_per_m", cl)?;
+            Support::RigidBase => Box::new(|_, _, _| None),
+            Support::ShortSleepers {
+                mass,
+                size: [ls, ws, hs],
+                kv,
+                kl,
+                cv,
+                cl,
+                klong,
+                clong,
+            } => {
                 let inertia = [
                     mass * (hs * hs + ws * ws) / 12.0,
                     mass * (ls * ls + ws * ws) / 12.0,
@@ -707,22 +607,17 @@ impl TrackModel {
                 }
                 Box::new(move |s, i, p| Some(beam_point(&blocks[s][i], 0, p)))
             }
-            SupportKind::LadderSleepers => {
-                let lb = param(form, "ladder_beam_length_m")?;
-                let wb = param(form, "ladder_beam_width_m")?;
-                let hb = param(form, "ladder_beam_depth_m")?;
-                let sec = BeamSection::rectangle(
-                    param(form, "sleeper_young_modulus_pa")?,
-                    param(form, "sleeper_poisson_ratio")?,
-                    param(form, "sleeper_density_kg_per_m3")?,
-                    wb,
-                    hb,
-                )?;
-                let kv = param(form, "ladder_support_vertical_stiffness_n_per_m")?;
-                let kl = param(form, "ladder_support_lateral_stiffness_n_per_m")?;
-                let cv = param_or(form, "ladder_support_vertical_damping_ns_per_m", 0.0)?;
-                let cl = param_or(form, "ladder_support_lateral_damping_ns_per_m", 0.0)?;
-                let sp = param(form, "ladder_support_spacing_m")?;
+            Support::LadderSleepers {
+                lb,
+                wb,
+                hb,
+                sec,
+                kv,
+                kl,
+                cv,
+                cl,
+                spacing: sp,
+            } => {
                 let mut beams: Vec<Vec<BeamLine>> = vec![Vec::new(), Vec::new()];
                 for (s, &sx) in seat_xs.iter().enumerate() {
                     for (z0, z1) in tiles(length, lb, contact_z) {
@@ -763,30 +658,17 @@ impl TrackModel {
                     Some(beam_point(line, nearest(line, p[2]), p))
                 })
             }
-            SupportKind::FloatingSlab => {
-                let ls = param(form, "slab_length_m")?;
-                let t = param(form, "slab_thickness_m")?;
-                let w = param(form, "slab_width_m")?;
-                let sec = BeamSection::rectangle(
-                    param(form, "slab_young_modulus_pa")?,
-                    param(form, "slab_poisson_ratio")?,
-                    param(form, "slab_density_kg_per_m3")?,
-                    w,
-                    t,
-                )?;
-                let kv = param(form, "spring_vertical_stiffness_n_per_m")?;
-                let kl = param(form, "spring_lateral_stiffness_n_per_m")?;
-                let cv = param_or(form, "spring_vertical_damping_ns_per_m", 0.0)?;
-                let cl = param_or(form, "spring_lateral_damping_ns_per_m", 0.0)?;
-                let sz = param(form, "spring_spacing_longitudinal_m")?;
-                let sx = param(form, "spring_spacing_lateral_m")?;
-                if length < ls {
-                    return Err(bad(
-                        "bays",
-                        opts.bays as f64,
-                        "a model at least one slab long (bays * spacing >= slab_length_m)",
-                    ));
-                }
+            Support::FloatingSlab {
+                ls,
+                t,
+                sec,
+                kv,
+                kl,
+                cv,
+                cl,
+                sz,
+                sx,
+            } => {
                 let mut slabs = Vec::new();
                 for (z0, z1) in tiles(length, ls, contact_z) {
                     // Spring rows of the (possibly cut) slab, counted from its nominal start.
@@ -822,30 +704,19 @@ impl TrackModel {
                     Some(beam_point(line, nearest(line, p[2]), p))
                 })
             }
-            SupportKind::Crts2Slab => {
-                let ts = param(form, "slab_thickness_m")?;
-                let ws = param(form, "slab_width_m")?;
-                let slab = BeamSection::rectangle(
-                    param(form, "slab_young_modulus_pa")?,
-                    param(form, "slab_poisson_ratio")?,
-                    param(form, "slab_density_kg_per_m3")?,
-                    ws,
-                    ts,
-                )?;
-                let tm = param(form, "mortar_thickness_m")?;
-                let em = param(form, "mortar_young_modulus_pa")?;
-                let num = param(form, "mortar_poisson_ratio")?;
-                let tb = param(form, "base_thickness_m")?;
-                let wb = param(form, "base_width_m")?;
-                let basec = BeamSection::rectangle(
-                    param(form, "base_young_modulus_pa")?,
-                    param(form, "base_poisson_ratio")?,
-                    param(form, "base_density_kg_per_m3")?,
-                    wb,
-                    tb,
-                )?;
-                let kf = param(form, "foundation_modulus_n_per_m3")?;
-                let kfh = param(form, "base_horizontal_modulus_n_per_m3")?;
+            Support::Crts2Slab {
+                ts,
+                ws,
+                slab,
+                tm,
+                em,
+                num,
+                tb,
+                wb,
+                base: basec,
+                kf,
+                kfh,
+            } => {
                 let pts = beam_points(0.0, length, spacing, opts.support_elements_per_bay, &seat_z);
                 let top = b.beam(&pts, 0.0, -ts / 2.0, &slab)?;
                 let yb = -ts - tm - tb / 2.0;
@@ -1077,13 +948,12 @@ impl TrackModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Libraries;
     use crate::fe::assemble::{from_triplets, mul_vec};
     use crate::fe::eigen::{lanczos, LanczosOptions};
     use std::f64::consts::PI;
 
-    fn form(key: &str) -> TrackForm {
-        Libraries::builtin().unwrap().track_forms.forms[key].clone()
+    fn form(key: &str) -> TrackInputs {
+        crate::modes::builtin_track_inputs(key)
     }
 
     fn rel(a: f64, b: f64) -> f64 {
@@ -1240,18 +1110,6 @@ mod tests {
     }
 
     #[test]
-    fn missing_support_parameter_is_named() {
-        let mut f = form("ssfst_dtvi2");
-        f.support_parameters
-            .remove("spring_vertical_stiffness_n_per_m");
-        let e = TrackModel::build(&f, &TrackMeshOptions::default()).unwrap_err();
-        assert!(
-            e.to_string().contains("spring_vertical_stiffness_n_per_m"),
-            "{e}"
-        );
-    }
-
-    #[test]
     fn vertical_cut_on_frequency_of_rail_on_pads() {
         // ZX-2: fasteners 40 kN/mm at 0.6 m on rigid ground. Cut-on √(k/(d·m))/2π with m the
         // mesh's mass per metre; 12 m model, 2 layers per bay (long-wave mode).
@@ -1263,7 +1121,7 @@ mod tests {
             ..Default::default()
         };
         let t = TrackModel::build(&fm, &o).unwrap();
-        let rs = fm.rail_section.as_ref().unwrap();
+        let rs = fm.rail.unwrap();
         let area = section::chn60_mesh(1).unwrap().properties().area;
         let m = rs.density_kg_per_m3 * area;
         let f_cut = (fm.fastener.vertical_stiffness_n_per_m / (fm.fastener_spacing_m * m)).sqrt()
@@ -1342,7 +1200,7 @@ mod tests {
         // Timoshenko simply supported span 0.6 m with the mesh section, κ = 0.4 (rail vertical
         // shear coefficient, Thompson 2009 Table 3.x): same within 5 %.
         let p = base.properties();
-        let rs = fm.rail_section.as_ref().unwrap();
+        let rs = fm.rail.unwrap();
         let (e, g, rho) = (
             rs.young_modulus_pa,
             rs.young_modulus_pa / (2.0 * (1.0 + rs.poisson_ratio)),

@@ -44,9 +44,9 @@ use std::collections::HashMap;
 use faer::sparse::Triplet;
 
 use super::hex::{self, HexKind, Material};
+use super::inputs::{Side, VehicleInputs};
 use super::substructure::{Group, PointRef, Substructure, SurfacePoint};
 use super::FeError;
-use crate::config::{Side, Vehicle};
 
 /// Key dimensions of the LM profile, m.
 pub mod lm {
@@ -410,9 +410,9 @@ impl Default for WheelsetMeshOptions {
 impl WheelsetMeshOptions {
     /// Defaults for a vehicle: its axle-mounted brake discs (`brake_discs` of the vehicle
     /// library: three for the CRH3, none for the metro cars).
-    pub fn for_vehicle(v: &Vehicle) -> Self {
+    pub fn for_vehicle(v: &VehicleInputs) -> Self {
         WheelsetMeshOptions {
-            brake_discs: v.brake_discs as usize,
+            brake_discs: v.brake_discs,
             ..Default::default()
         }
     }
@@ -512,66 +512,18 @@ fn centre_det(x: &[[f64; 3]; 8]) -> f64 {
         + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0])
 }
 
-fn bad(name: &'static str, value: f64, allowed: &'static str) -> FeError {
-    FeError::BadParameter {
-        place: "wheelset",
-        name,
-        value,
-        allowed,
-    }
-}
-
 impl WheelsetModel {
     /// Builds the wheelset of `vehicle` (rolling radius, suspension, sprung mass) with the
     /// mesh `opts` at `placement`.
     pub fn build(
-        vehicle: &Vehicle,
+        vehicle: &VehicleInputs,
         opts: &WheelsetMeshOptions,
         placement: WheelsetPlacement,
     ) -> Result<WheelsetModel, FeError> {
+        // Every value and option checked first, by value ([`VehicleInputs::validate`]).
+        vehicle.validate(opts)?;
         let n = opts.circumferential;
-        if n % 8 != 0 || !(16..=96).contains(&n) {
-            return Err(bad(
-                "circumferential",
-                n as f64,
-                "a multiple of 8 in 16..=96",
-            ));
-        }
         let r0 = vehicle.wheel_radius_m;
-        if !(0.3..=0.6).contains(&r0) {
-            return Err(bad("wheel_radius_m", r0, "0.3..=0.6 m"));
-        }
-        for (name, v) in [
-            ("rim_element", opts.rim_element),
-            ("seat_element", opts.seat_element),
-            ("body_element", opts.body_element),
-        ] {
-            if !(v > 1e-3 && v <= 0.5) {
-                return Err(bad(name, v, "0.001..=0.5 m"));
-            }
-        }
-        for (name, v) in [
-            ("rim_layers", opts.rim_layers),
-            ("web_layers", opts.web_layers),
-            ("hub_layers", opts.hub_layers),
-            ("disc_layers", opts.disc_layers),
-            ("web_across", opts.web_across),
-        ] {
-            if !(1..=20).contains(&v) {
-                return Err(bad(name, v as f64, "1..=20"));
-            }
-        }
-        if !(5.0..=45.0).contains(&opts.flange_arc_step_deg) {
-            return Err(bad(
-                "flange_arc_step_deg",
-                opts.flange_arc_step_deg,
-                "5..=45 degrees",
-            ));
-        }
-        if opts.brake_discs > 3 {
-            return Err(bad("brake_discs", opts.brake_discs as f64, "0..=3"));
-        }
-        opts.material.validate()?;
         let g = WheelsetGeometry::with_radius(r0, opts.brake_discs);
         let outline = LmOutline::new();
         let theta: Vec<f64> = (0..n)
@@ -891,27 +843,6 @@ impl WheelsetModel {
         if opts.suspension {
             let ms = vehicle.sprung_mass_per_wheelset_kg;
             let ps = &vehicle.primary_suspension;
-            let checks = [
-                ("sprung_mass_per_wheelset_kg", ms),
-                ("vertical_stiffness_n_per_m", ps.vertical_stiffness_n_per_m),
-                ("lateral_stiffness_n_per_m", ps.lateral_stiffness_n_per_m),
-                (
-                    "longitudinal_stiffness_n_per_m",
-                    ps.longitudinal_stiffness_n_per_m,
-                ),
-            ];
-            for (name, v) in checks {
-                if !(v > 0.0 && v.is_finite()) {
-                    return Err(bad(name, v, "> 0"));
-                }
-            }
-            if !(ps.vertical_damping_ns_per_m >= 0.0 && ps.vertical_damping_ns_per_m.is_finite()) {
-                return Err(bad(
-                    "vertical_damping_ns_per_m",
-                    ps.vertical_damping_ns_per_m,
-                    ">= 0",
-                ));
-            }
             let d = [n_solid, n_solid + 1, n_solid + 2];
             sub.n_dof += 3;
             sub.group.extend([Group::Wheelset; 3]);
@@ -1087,15 +1018,14 @@ pub fn harmonic_fractions(values: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Libraries;
     use crate::fe::assemble::{from_triplets, mul_vec};
     use crate::fe::eigen::{lanczos, LanczosOptions};
 
-    fn vehicle(key: &str) -> Vehicle {
-        Libraries::builtin().unwrap().vehicles.vehicles[key].clone()
+    fn vehicle(key: &str) -> VehicleInputs {
+        crate::modes::builtin_vehicle_inputs(key)
     }
 
-    fn free(key: &str, n: usize) -> (Vehicle, WheelsetModel) {
+    fn free(key: &str, n: usize) -> (VehicleInputs, WheelsetModel) {
         let v = vehicle(key);
         let opts = WheelsetMeshOptions {
             circumferential: n,
@@ -1346,7 +1276,7 @@ mod tests {
                 Err(FeError::BadParameter { .. })
             ));
         }
-        let mut bad_v = v.clone();
+        let mut bad_v = v;
         bad_v.sprung_mass_per_wheelset_kg = 0.0;
         assert!(WheelsetModel::build(&bad_v, &WheelsetMeshOptions::default(), pl).is_err());
     }

@@ -4,8 +4,9 @@
 //! SSFST seed §5, and the line → mode table → judge path. One model per geometry is built once
 //! and shared by the tests (OnceLock).
 
-use corrmon::config::{Libraries, Line, Side};
+use corrmon::config::{Libraries, Line};
 use corrmon::fe::contact::CreepComponent;
+use corrmon::fe::inputs::Side;
 use corrmon::fe::model::{build_model, Case, CaseMode, ModelOptions, SectionInputs, SectionSolver};
 use corrmon::modes::{self, Creep, Damping, ModesOptions, Variant};
 use std::sync::OnceLock;
@@ -25,8 +26,8 @@ fn solver_for(curve: Option<(f64, Side)>, superelevation_m: f64, speed_kmh: f64)
     let form = libs.track_forms.forms["dtvi2_short_sleeper"].clone();
     let vehicle = libs.vehicles.vehicles["beijing_metro_b"].clone();
     let inputs = SectionInputs {
-        track_form: &form,
-        vehicle: &vehicle,
+        track: modes::track_inputs(&form).unwrap(),
+        vehicle: modes::vehicle_inputs(&vehicle),
         curve,
         superelevation_m,
         speed_mps: speed_kmh / 3.6,
@@ -293,8 +294,8 @@ fn every_library_track_form_and_vehicle_assemble() {
         for (vk, vehicle) in &vehicles {
             for curve in [None, Some((350.0, Side::Left))] {
                 let inputs = SectionInputs {
-                    track_form: form,
-                    vehicle,
+                    track: modes::track_inputs(form).unwrap(),
+                    vehicle: modes::vehicle_inputs(vehicle),
                     curve,
                     superelevation_m: if curve.is_some() { 0.12 } else { 0.0 },
                     speed_mps: 80.0 / 3.6,
@@ -352,8 +353,8 @@ fn a_lifting_wheel_is_an_error_naming_speed_cant_and_equilibrium() {
     let form = libs.track_forms.forms["dtvi2_short_sleeper"].clone();
     let vehicle = libs.vehicles.vehicles["beijing_metro_b"].clone();
     let inputs = |speed_kmh: f64| SectionInputs {
-        track_form: &form,
-        vehicle: &vehicle,
+        track: modes::track_inputs(&form).unwrap(),
+        vehicle: modes::vehicle_inputs(&vehicle),
         curve: Some((100.0, Side::Left)),
         superelevation_m: 0.12,
         speed_mps: speed_kmh / 3.6,

@@ -16,6 +16,13 @@
 //! brakes or drives. A wheel saturated on coasting tangent track (only possible when the line
 //! says so) is given the retarding longitudinal direction (assumption: no curving creep there).
 
+pub mod inputs;
+
+pub use inputs::{
+    builtin_track_inputs, builtin_vehicle_inputs, config_side, fe_side, section_inputs,
+    track_inputs, vehicle_inputs, InputError,
+};
+
 use crate::config::{ConfigError, Geometry, Libraries, Line, Rail, Section, Side, Traction};
 use crate::fe::contact::CreepComponent;
 use crate::fe::model::{self, Case, CaseMode, ModelOptions, SectionInputs, SectionSolver};
@@ -29,24 +36,27 @@ use std::time::Instant;
 /// Bumped whenever the model or its defaults change: invalidates cached tables.
 pub const MODEL_VERSION: &str = "corrmon-fe-2";
 
-/// The FE sources and the table-making code, compiled in: their hash is part of every cache
-/// key, so a table cached by an older build (another solver, another rounding) is never served
-/// by a newer one, even where MODEL_VERSION was not bumped.
-const MODEL_SOURCES: &[&str] = &[
-    include_str!("fe/assemble.rs"),
-    include_str!("fe/beam.rs"),
-    include_str!("fe/contact.rs"),
-    include_str!("fe/eigen.rs"),
-    include_str!("fe/hex.rs"),
-    include_str!("fe/mod.rs"),
-    include_str!("fe/model.rs"),
-    include_str!("fe/mtx.rs"),
-    include_str!("fe/projection.rs"),
-    include_str!("fe/section.rs"),
-    include_str!("fe/substructure.rs"),
-    include_str!("fe/track.rs"),
-    include_str!("fe/wheelset.rs"),
-    include_str!("modes.rs"),
+/// The FE sources and the table-making code (paths from `src/`), compiled in: their hash is
+/// part of every cache key, so a table cached by an older build (another solver, another
+/// rounding) is never served by a newer one, even where MODEL_VERSION was not bumped. A unit
+/// test checks that every file under `src/fe/` and `src/modes/` is listed.
+const MODEL_SOURCES: &[(&str, &str)] = &[
+    ("fe/assemble.rs", include_str!("../fe/assemble.rs")),
+    ("fe/beam.rs", include_str!("../fe/beam.rs")),
+    ("fe/contact.rs", include_str!("../fe/contact.rs")),
+    ("fe/eigen.rs", include_str!("../fe/eigen.rs")),
+    ("fe/hex.rs", include_str!("../fe/hex.rs")),
+    ("fe/inputs.rs", include_str!("../fe/inputs.rs")),
+    ("fe/mod.rs", include_str!("../fe/mod.rs")),
+    ("fe/model.rs", include_str!("../fe/model.rs")),
+    ("fe/mtx.rs", include_str!("../fe/mtx.rs")),
+    ("fe/projection.rs", include_str!("../fe/projection.rs")),
+    ("fe/section.rs", include_str!("../fe/section.rs")),
+    ("fe/substructure.rs", include_str!("../fe/substructure.rs")),
+    ("fe/track.rs", include_str!("../fe/track.rs")),
+    ("fe/wheelset.rs", include_str!("../fe/wheelset.rs")),
+    ("modes/inputs.rs", include_str!("../modes/inputs.rs")),
+    ("modes/mod.rs", include_str!("../modes/mod.rs")),
 ];
 
 /// MODEL_VERSION and the hash of [`MODEL_SOURCES`] (computed once).
@@ -54,7 +64,7 @@ pub fn model_version() -> &'static str {
     static V: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     V.get_or_init(|| {
         let mut h = Sha256::new();
-        for s in MODEL_SOURCES {
+        for (_, s) in MODEL_SOURCES {
             h.update(s.as_bytes());
         }
         let d = h.finalize();
@@ -344,7 +354,7 @@ pub fn section_case(section: &Section, v: Variant) -> Case {
         if let Some((_, outer)) = curve {
             if section.saturation_given || lateral_rule(rail) {
                 comps.push(CreepComponent::Lateral {
-                    outer,
+                    outer: fe_side(outer),
                     sign: match v.creep {
                         Creep::Derived => 1.0,
                         Creep::Opposite => -1.0,
@@ -360,7 +370,7 @@ pub fn section_case(section: &Section, v: Variant) -> Case {
             }
             Traction::Coasting => {}
         }
-        saturated.push((side, comps));
+        saturated.push((fe_side(side), comps));
     }
     Case {
         mu: section.friction_coefficient,
@@ -374,16 +384,14 @@ fn sha(s: &str) -> String {
     d.iter().take(16).map(|b| format!("{b:02x}")).collect()
 }
 
-/// Key of a section's model (everything the basis depends on).
-fn model_key(line: &Line, section: &Section, opts: &ModesOptions) -> String {
+/// Key of a section's model: everything the basis depends on — the model's typed inputs
+/// (track form, vehicle, curve, superelevation, speed: the values the builders read, not the
+/// libraries' descriptions or citations), the mesh and basis options and the FE code version.
+fn model_key(inputs: &SectionInputs, opts: &ModesOptions) -> String {
     sha(&format!(
-        "{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+        "{}|{:?}|{:?}",
         model_version(),
-        section.track_form,
-        line.vehicle,
-        outer_side(section),
-        section.superelevation_mm,
-        section.speed_limit_kmh,
+        inputs,
         opts.model
     ))
 }
@@ -429,48 +437,60 @@ fn records(section: &Section, modes: &[CaseMode]) -> Vec<ModeRecord> {
         .collect()
 }
 
-/// Checks the FE inputs of every section before any long computation: each distinct track
-/// form is built as a coarse track and the vehicle as a coarse wheelset, so a missing support
-/// parameter or a non-physical value (negative stiffness, ν ≥ 0.5, zero mass) is a
-/// configuration error naming the line file, the section, the library key and the allowed
-/// range (exit 2), not a failed table.
+/// Checks the FE inputs of every section before any long computation, by value: each distinct
+/// track form and the vehicle are turned into the model's typed inputs ([`inputs`]) and
+/// checked against the coarse mesh's options as the builders check them first
+/// ([`crate::fe::inputs::TrackInputs::validate`], [`crate::fe::inputs::VehicleInputs::validate`];
+/// the default mesh has the same bays and valid layer counts, so the verdict is the same), so
+/// a missing support parameter or a non-physical value (negative stiffness, ν ≥ 0.5, zero
+/// mass) is a configuration error naming the line file, the section, the library key and the
+/// allowed range (exit 2), not a failed table. Nothing is meshed or assembled: a replay whose
+/// tables are all cached pays microseconds for this.
 pub fn check_line(line: &Line, line_file: &str) -> Result<(), ConfigError> {
     let coarse = ModelOptions::coarse();
-    let mut seen: Vec<String> = Vec::new();
+    let mut seen: Vec<&crate::config::TrackForm> = Vec::new();
     for (i, s) in line.sections.iter().enumerate() {
-        let k = format!("{:?}", s.track_form);
-        if seen.contains(&k) {
+        if seen.contains(&&s.track_form) {
             continue;
         }
-        seen.push(k);
-        if let Err(e) = crate::fe::track::TrackModel::build(&s.track_form, &coarse.track) {
-            if matches!(e, crate::fe::FeError::BadParameter { .. }) {
-                return Err(ConfigError::new(
-                    line_file,
-                    format!("sections[{i}] ({}): track_form {}", s.id, s.track_form_key),
-                    e.to_string(),
-                ));
-            }
-        }
+        seen.push(&s.track_form);
+        let at = || format!("sections[{i}] ({}): track_form {}", s.id, s.track_form_key);
+        let track = track_inputs(&s.track_form)
+            .map_err(|e| ConfigError::new(line_file, at(), e.to_string()))?;
+        track
+            .validate(&coarse.track)
+            .map_err(|e| ConfigError::new(line_file, at(), e.to_string()))?;
     }
+    let vehicle = vehicle_inputs(&line.vehicle);
     let ws = crate::fe::wheelset::WheelsetMeshOptions {
-        circumferential: 16,
-        ..crate::fe::wheelset::WheelsetMeshOptions::for_vehicle(&line.vehicle)
+        circumferential: coarse.wheel_divisions,
+        ..crate::fe::wheelset::WheelsetMeshOptions::for_vehicle(&vehicle)
     };
-    if let Err(e) = crate::fe::wheelset::WheelsetModel::build(
-        &line.vehicle,
-        &ws,
-        crate::fe::wheelset::WheelsetPlacement::default(),
-    ) {
-        if matches!(e, crate::fe::FeError::BadParameter { .. }) {
-            return Err(ConfigError::new(
-                line_file,
-                format!("vehicle {}", line.vehicle_key),
-                e.to_string(),
-            ));
-        }
+    vehicle.validate(&ws).map_err(|e| {
+        ConfigError::new(
+            line_file,
+            format!("vehicle {}", line.vehicle_key),
+            e.to_string(),
+        )
+    })
+}
+
+/// The table of a section whose model failed (`error` set, no modes).
+fn failed_table(s: &Section, v: Variant, msg: &str) -> SectionModes {
+    SectionModes {
+        section_id: s.id.clone(),
+        saturated: s.saturation.iter().map(|r| r.as_str().into()).collect(),
+        friction_coefficient: s.friction_coefficient,
+        damping: v.damping.label(),
+        creep: v.creep.label().to_string(),
+        modes: vec![],
+        contacts: vec![],
+        model_dofs: 0,
+        basis_modes: 0,
+        timings_s: BTreeMap::new(),
+        from_cache: false,
+        error: Some(msg.to_string()),
     }
-    Ok(())
 }
 
 /// Computes (or loads from the cache) the tables of every section of `line`. Failing sections
@@ -478,11 +498,28 @@ pub fn check_line(line: &Line, line_file: &str) -> Result<(), ConfigError> {
 pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
     let nv = opts.variants.len();
     let mut tables: Vec<Vec<Option<SectionModes>>> = vec![vec![None; line.sections.len()]; nv];
-    // Group sections by model key; look up the cache first.
-    let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
-    let mut keys = Vec::new();
+    // Group sections by model key; look up the cache first. The keys come from the inputs
+    // alone: a cache hit costs a file read, no model is built for it.
+    let mut groups: BTreeMap<String, (SectionInputs, Vec<usize>)> = BTreeMap::new();
+    let mut keys: Vec<Vec<String>> = Vec::new();
     for (i, s) in line.sections.iter().enumerate() {
-        let mk = model_key(line, s, opts);
+        let inputs = match section_inputs(&line.vehicle, s) {
+            Ok(x) => x,
+            Err(e) => {
+                // Only without `check_line` (which refuses such a line): no model, no cache.
+                let msg = e.to_string();
+                eprintln!(
+                    "corrmon: section {}: FE model failed: {msg}; its table is empty, the other sections are unaffected",
+                    s.id
+                );
+                for (vi, &v) in opts.variants.iter().enumerate() {
+                    tables[vi][i] = Some(failed_table(s, v, &msg));
+                }
+                keys.push(Vec::new());
+                continue;
+            }
+        };
+        let mk = model_key(&inputs, opts);
         let cks: Vec<String> = opts
             .variants
             .iter()
@@ -500,9 +537,9 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
             }
         }
         if !all {
-            groups.entry(mk.clone()).or_default().push(i);
+            groups.entry(mk).or_insert((inputs, Vec::new())).1.push(i);
         }
-        keys.push((mk, cks));
+        keys.push(cks);
     }
     if opts.progress && !groups.is_empty() {
         // One line up front: a first replay of a line spends minutes here, the replay itself
@@ -528,7 +565,7 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
     // Distinct models in parallel (one thread per core; each model is single-threaded: faer's
     // dense kernels would otherwise fan out on rayon as well).
     faer::set_global_parallelism(faer::Par::Seq);
-    let jobs: Vec<(&String, &Vec<usize>)> = groups.iter().collect();
+    let jobs: Vec<&(SectionInputs, Vec<usize>)> = groups.values().collect();
     let n_threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1)
@@ -540,14 +577,14 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
         for _ in 0..n_threads {
             scope.spawn(|| loop {
                 let j = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                let Some((_, members)) = jobs.get(j) else {
+                let Some((inputs, members)) = jobs.get(j).copied() else {
                     break;
                 };
                 let first = &line.sections[members[0]];
                 if let Some(b) = &bar {
                     b.set_message(format!("{} ({})", first.id, first.track_form_key));
                 }
-                let r = solve_group(line, members, opts);
+                let r = solve_group(line, inputs, members, opts);
                 if let Some(b) = &bar {
                     b.inc(1);
                 }
@@ -556,13 +593,13 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
         }
     });
     for (j, result) in results.into_inner().expect("results lock") {
-        let members = jobs[j].1;
+        let members = &jobs[j].1;
         for (vi, per_section) in result.into_iter().enumerate() {
             for (k, t) in per_section.into_iter().enumerate() {
                 let i = members[k];
                 if t.error.is_none() {
                     if let Some(d) = &opts.cache_dir {
-                        if let Err(e) = write_cache(d, &keys[i].1[vi], &t) {
+                        if let Err(e) = write_cache(d, &keys[i][vi], &t) {
                             eprintln!("corrmon: mode cache not written ({e}); continuing");
                         }
                     }
@@ -598,46 +635,28 @@ pub fn line_modes(line: &Line, opts: &ModesOptions) -> LineModes {
     }
 }
 
-/// One model and basis for the sections `members` (identical model inputs); per variant and
-/// member, the table.
-fn solve_group(line: &Line, members: &[usize], opts: &ModesOptions) -> Vec<Vec<SectionModes>> {
+/// One model and basis for the sections `members` (identical model inputs `inputs`); per
+/// variant and member, the table.
+fn solve_group(
+    line: &Line,
+    inputs: &SectionInputs,
+    members: &[usize],
+    opts: &ModesOptions,
+) -> Vec<Vec<SectionModes>> {
     let first = &line.sections[members[0]];
-    let inputs = SectionInputs {
-        track_form: &first.track_form,
-        vehicle: &line.vehicle,
-        curve: outer_side(first),
-        superelevation_m: first.superelevation_mm * 1e-3,
-        speed_mps: first.speed_limit_kmh / 3.6,
-    };
     let failed = |msg: String| -> Vec<Vec<SectionModes>> {
         opts.variants
             .iter()
-            .map(|v| {
+            .map(|&v| {
                 members
                     .iter()
-                    .map(|&i| {
-                        let s = &line.sections[i];
-                        SectionModes {
-                            section_id: s.id.clone(),
-                            saturated: s.saturation.iter().map(|r| r.as_str().into()).collect(),
-                            friction_coefficient: s.friction_coefficient,
-                            damping: v.damping.label(),
-                            creep: v.creep.label().to_string(),
-                            modes: vec![],
-                            contacts: vec![],
-                            model_dofs: 0,
-                            basis_modes: 0,
-                            timings_s: BTreeMap::new(),
-                            from_cache: false,
-                            error: Some(msg.clone()),
-                        }
-                    })
+                    .map(|&i| failed_table(&line.sections[i], v, &msg))
                     .collect()
             })
             .collect()
     };
     let t0 = Instant::now();
-    let model = match model::build_model(&inputs, &opts.model) {
+    let model = match model::build_model(inputs, &opts.model) {
         Ok(m) => m,
         Err(e) => return failed(e.to_string()),
     };
@@ -676,7 +695,7 @@ fn solve_group(line: &Line, members: &[usize], opts: &ModesOptions) -> Vec<Vec<S
                         .summary
                         .iter()
                         .map(|c| ContactRecord {
-                            rail: rail_name(s, c.side),
+                            rail: rail_name(s, config_side(c.side)),
                             lateral_m: c.position[0],
                             contact_angle_deg: c.contact_angle_deg,
                             rolling_radius_m: c.rolling_radius_m,
@@ -811,24 +830,36 @@ pub fn to_table(lm: &LineModes, all_modes: bool) -> String {
 mod tests {
     use super::*;
 
-    /// The cache-key hash covers every FE source file (a new file in src/fe/ must be listed in
-    /// MODEL_SOURCES, else edits to it would be served stale tables).
+    /// The cache-key hash covers every FE source file and the table-making code (a new file in
+    /// src/fe/ or src/modes/ must be listed in MODEL_SOURCES, else edits to it would be served
+    /// stale tables).
     #[test]
     fn model_sources_list_every_fe_file() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/fe");
-        let n = std::fs::read_dir(&dir)
-            .unwrap()
-            .filter(|e| {
-                e.as_ref()
-                    .map(|e| e.path().extension().is_some_and(|x| x == "rs"))
-                    .unwrap_or(false)
-            })
-            .count();
-        assert_eq!(
-            MODEL_SOURCES.len(),
-            n + 1,
-            "src/fe has {n} files, plus modes.rs"
-        );
+        fn walk(dir: &std::path::Path, out: &mut Vec<String>) {
+            for e in std::fs::read_dir(dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    walk(&p, out);
+                } else if p.extension().is_some_and(|x| x == "rs") {
+                    out.push(p.to_string_lossy().into_owned());
+                }
+            }
+        }
+        let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+        let mut files = Vec::new();
+        walk(&src.join("fe"), &mut files);
+        walk(&src.join("modes"), &mut files);
+        let mut files: Vec<String> = files
+            .iter()
+            .map(|f| f[src.to_string_lossy().len() + 1..].to_string())
+            .collect();
+        files.sort();
+        let mut listed: Vec<String> = MODEL_SOURCES.iter().map(|(p, _)| p.to_string()).collect();
+        listed.sort();
+        assert_eq!(listed, files, "MODEL_SOURCES against src/fe and src/modes");
+        for (p, text) in MODEL_SOURCES {
+            assert_eq!(*text, std::fs::read_to_string(src.join(p)).unwrap(), "{p}");
+        }
         assert!(model_version().starts_with("corrmon-fe-2+"));
     }
 
