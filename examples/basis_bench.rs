@@ -5,7 +5,7 @@
 //! always-twice Gram–Schmidt, same run, CPU seconds; the eigenvalues of every run are compared
 //! with the first. `cargo run --release --example basis_bench -- [coarse|default|tangent]
 //! [BLOCK[:PER_SLICE[:TOL[:DEFLATE[:TWICE]]]] ...]`.
-use corrmon::fe::eigen::{modes_below, SliceOptions};
+use corrmon::fe::eigen::SliceOptions;
 use corrmon::fe::model::{build_model, ModelOptions};
 
 mod common;
@@ -71,11 +71,20 @@ fn main() {
             max_per_slice: per,
             tol,
             deflate_previous: deflate,
-            always_twice: twice,
             ..Default::default()
         };
+        // Block 1 is the single-vector Lanczos reference, `twice` the always-twice one.
+        use corrmon::fe::reference::{modes_below_with, SliceMethod};
+        let method = if b <= 1 {
+            SliceMethod::Lanczos
+        } else {
+            SliceMethod::BlockKrylov {
+                always_twice: twice,
+            }
+        };
         let t = cpu();
-        let (modes, stats) = modes_below(&model.k0, &model.m, opts.basis_max_hz, o).expect("basis");
+        let (modes, stats) =
+            modes_below_with(&model.k0, &model.m, opts.basis_max_hz, o, method).expect("basis");
         let dt = cpu() - t;
         let base = *t1.get_or_insert(dt);
         let (dev, worst_hz) = first.as_ref().map_or((0.0, 0.0), |f: &Vec<f64>| {

@@ -279,7 +279,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // faer Krylov–Schur vs slicing on the lowest `compare` modes.
     let nc = compare.min(modes.omega2.len());
     let t = Instant::now();
-    let ks = eigen::krylov_schur_lowest(&model.k, &model.m, nc, -1.0, 1e-10)?;
+    let ks = corrmon::fe::reference::krylov_schur_lowest(&model.k, &model.m, nc, -1.0, 1e-10)?;
     let t_ks = t.elapsed().as_secs_f64();
     let f_c = 0.5 * (modes.freq_hz()[nc - 1] + modes.freq_hz()[nc]);
     let t = Instant::now();

@@ -7,7 +7,7 @@
 
 use corrmon::config::Libraries;
 use corrmon::fe::assemble::from_triplets;
-use corrmon::fe::eigen::{lanczos, LanczosOptions};
+use corrmon::fe::reference::{lanczos, LanczosOptions};
 use corrmon::fe::track::{TrackMeshOptions, TrackModel};
 use corrmon::modes::track_inputs;
 use std::time::Instant;

@@ -5,8 +5,8 @@
 
 use corrmon::config::Libraries;
 use corrmon::fe::assemble::{from_triplets, mul_vec};
-use corrmon::fe::eigen::{lanczos, LanczosOptions};
 use corrmon::fe::inputs::Side;
+use corrmon::fe::reference::{lanczos, LanczosOptions};
 use corrmon::fe::wheelset::{
     harmonic_fractions, WheelsetMeshOptions, WheelsetModel, WheelsetPlacement,
 };

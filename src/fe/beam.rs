@@ -446,7 +446,7 @@ impl BeamLine {
 mod tests {
     use super::*;
     use crate::fe::assemble::{from_triplets, to_dense, Reduction};
-    use crate::fe::eigen::dense_symmetric;
+    use crate::fe::reference::dense_symmetric;
     use std::f64::consts::PI;
 
     /// Modes (Hz) of a beam along z with `n` elements, DOFs `fixed` removed.

@@ -104,6 +104,22 @@ const SIGNS: [[f64; 3]; 8] = [
 ];
 const G2: f64 = 0.577_350_269_189_625_8;
 
+/// Signed Jacobian determinant of the trilinear map at the element centre (orientation check
+/// of a hexahedron's node order: positive for the node order of [`SIGNS`]).
+pub(crate) fn centre_jacobian_det(x: &[[f64; 3]; 8]) -> f64 {
+    let mut j = [[0.0; 3]; 3];
+    for (k, sk) in SIGNS.iter().enumerate() {
+        for a in 0..3 {
+            for c in 0..3 {
+                j[a][c] += 0.125 * sk[a] * x[k][c];
+            }
+        }
+    }
+    j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1])
+        - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
+        + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0])
+}
+
 fn shape(p: [f64; 3]) -> ([f64; 8], [[f64; 8]; 3]) {
     let mut n = [0.0; 8];
     let mut d = [[0.0; 8]; 3];

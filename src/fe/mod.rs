@@ -1,9 +1,14 @@
 //! Embedded finite-element foundations for the friction-coupled wheelset–track eigen-solver
-//! (issue 3): the CHN60 rail section and its quadrilateral mesh ([`section`]), the 8-node
-//! hexahedron with incompatible modes ([`hex`]), extrusion and sparse assembly with constraint
-//! elimination ([`assemble`]), and the symmetric and complex eigenproblems ([`eigen`]).
+//! (issue 3): the typed inputs of the model and their checks by value ([`inputs`]), the CHN60
+//! rail section and its quadrilateral mesh ([`section`]), the 8-node hexahedron with
+//! incompatible modes ([`hex`]), extrusion and sparse assembly with constraint elimination
+//! ([`assemble`]), the track and wheelset substructures ([`track`], [`wheelset`]) joined by the
+//! contact ([`contact`]) into the section model ([`model`]), the symmetric and complex
+//! eigenproblems ([`eigen`]) and the what-if projection ([`projection`]); reference solvers for
+//! tests, benchmarks and examples only ([`reference`]).
 //! SI units throughout: metres, kilograms, seconds, newtons, pascals; frequencies in Hz.
-//! Everything here is pure computation: no I/O.
+//! Everything here is pure computation: no I/O, and no configuration types (the driver,
+//! [`crate::modes`], builds the inputs).
 
 pub mod assemble;
 pub mod beam;
@@ -14,6 +19,7 @@ pub mod inputs;
 pub mod model;
 pub mod mtx;
 pub mod projection;
+pub mod reference;
 pub mod section;
 pub mod substructure;
 pub mod track;

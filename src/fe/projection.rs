@@ -306,7 +306,7 @@ impl<G: Copy + Eq> Projection<G> {
 mod tests {
     use super::*;
     use crate::fe::assemble::{from_triplets, to_dense};
-    use crate::fe::eigen::{dense_symmetric, state_space_modes};
+    use crate::fe::reference::{dense_symmetric, state_space_modes};
     use faer::sparse::Triplet;
 
     type Sp = SparseColMat<usize, f64>;

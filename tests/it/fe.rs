@@ -6,8 +6,9 @@
 use corrmon::fe::assemble::{
     assemble, dof, extrude, to_dense, uniform_layers, Reduction, SolidMesh,
 };
-use corrmon::fe::eigen::{dense_symmetric, lanczos, state_space_modes, LanczosOptions, Modes};
+use corrmon::fe::eigen::Modes;
 use corrmon::fe::hex::{self, HexKind, Material};
+use corrmon::fe::reference::{dense_symmetric, lanczos, state_space_modes, LanczosOptions};
 use corrmon::fe::section::{chn60_mesh, rectangle_mesh, Region, SectionMesh, SectionProperties};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
