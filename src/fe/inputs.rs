@@ -164,12 +164,7 @@ pub struct VehicleInputs {
     pub primary_suspension: SuspensionInputs,
 }
 
-pub(crate) fn bad(
-    place: &'static str,
-    name: &'static str,
-    value: f64,
-    allowed: &'static str,
-) -> FeError {
+fn bad(place: &'static str, name: &'static str, value: f64, allowed: &'static str) -> FeError {
     FeError::BadParameter {
         place,
         name,

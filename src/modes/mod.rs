@@ -48,7 +48,10 @@ const MODEL_SOURCES: &[(&str, &str)] = &[
     ("fe/eigen/krylov.rs", include_str!("../fe/eigen/krylov.rs")),
     ("fe/eigen/mod.rs", include_str!("../fe/eigen/mod.rs")),
     ("fe/eigen/pencil.rs", include_str!("../fe/eigen/pencil.rs")),
-    ("fe/eigen/slicing.rs", include_str!("../fe/eigen/slicing.rs")),
+    (
+        "fe/eigen/slicing.rs",
+        include_str!("../fe/eigen/slicing.rs"),
+    ),
     ("fe/eigen/tests.rs", include_str!("../fe/eigen/tests.rs")),
     ("fe/hex.rs", include_str!("../fe/hex.rs")),
     ("fe/inputs.rs", include_str!("../fe/inputs.rs")),
@@ -60,13 +63,28 @@ const MODEL_SOURCES: &[(&str, &str)] = &[
     ("fe/section.rs", include_str!("../fe/section.rs")),
     ("fe/substructure.rs", include_str!("../fe/substructure.rs")),
     ("fe/track/mod.rs", include_str!("../fe/track/mod.rs")),
-    ("fe/track/profile.rs", include_str!("../fe/track/profile.rs")),
-    ("fe/track/supports.rs", include_str!("../fe/track/supports.rs")),
+    (
+        "fe/track/profile.rs",
+        include_str!("../fe/track/profile.rs"),
+    ),
+    (
+        "fe/track/supports.rs",
+        include_str!("../fe/track/supports.rs"),
+    ),
     ("fe/track/tests.rs", include_str!("../fe/track/tests.rs")),
-    ("fe/wheelset/geometry.rs", include_str!("../fe/wheelset/geometry.rs")),
+    (
+        "fe/wheelset/geometry.rs",
+        include_str!("../fe/wheelset/geometry.rs"),
+    ),
     ("fe/wheelset/mod.rs", include_str!("../fe/wheelset/mod.rs")),
-    ("fe/wheelset/profile.rs", include_str!("../fe/wheelset/profile.rs")),
-    ("fe/wheelset/tests.rs", include_str!("../fe/wheelset/tests.rs")),
+    (
+        "fe/wheelset/profile.rs",
+        include_str!("../fe/wheelset/profile.rs"),
+    ),
+    (
+        "fe/wheelset/tests.rs",
+        include_str!("../fe/wheelset/tests.rs"),
+    ),
     ("modes/inputs.rs", include_str!("../modes/inputs.rs")),
     ("modes/mod.rs", include_str!("../modes/mod.rs")),
 ];
