@@ -186,8 +186,8 @@ pub fn rails_on_supports(bays: usize) -> Result<BenchModel, FeError> {
 /// case μ 0.4 with both wheels saturated laterally (creep direction derived), as
 /// `SectionSolver::weights` computes them.
 fn suzhou(coarse: bool) -> Result<(BenchModel, Vec<f64>), Box<dyn std::error::Error>> {
-    use corrmon::config::Side;
     use corrmon::fe::contact::{creep_direction, CreepComponent};
+    use corrmon::fe::inputs::Side;
     use corrmon::fe::model::{build_model, ModelOptions};
     use corrmon::fe::substructure::Group;
     let opts = if coarse {
@@ -279,7 +279,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // faer Krylov–Schur vs slicing on the lowest `compare` modes.
     let nc = compare.min(modes.omega2.len());
     let t = Instant::now();
-    let ks = eigen::krylov_schur_lowest(&model.k, &model.m, nc, -1.0, 1e-10)?;
+    let ks = corrmon::fe::reference::krylov_schur_lowest(&model.k, &model.m, nc, -1.0, 1e-10)?;
     let t_ks = t.elapsed().as_secs_f64();
     let f_c = 0.5 * (modes.freq_hz()[nc - 1] + modes.freq_hz()[nc]);
     let t = Instant::now();
