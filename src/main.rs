@@ -382,6 +382,7 @@ mod tests {
     /// holds mimalloc's documented default for it (10 ms) in a process that has not set it
     /// (the test harness does not run `main`; unless MIMALLOC_PURGE_DELAY is set).
     #[test]
+    #[allow(unsafe_code)]
     fn purge_delay_option_index_is_mimallocs() {
         assert_eq!(
             libmimalloc_sys::mi_option_eager_commit_delay + 1,
