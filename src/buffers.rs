@@ -94,7 +94,7 @@ pub struct BufferPool(Arc<Shelves>);
 struct Shelves {
     bytes: Shelf<u8>,
     samples: Shelf<f32>,
-    tracks: Shelf<crate::dsp::resample::TrackPoint>,
+    tracks: Shelf<crate::dsp::TrackPoint>,
 }
 
 impl BufferPool {
@@ -110,7 +110,7 @@ impl BufferPool {
         &self.0.samples
     }
     /// Densified chainage tracks.
-    pub fn tracks(&self) -> &Shelf<crate::dsp::resample::TrackPoint> {
+    pub fn tracks(&self) -> &Shelf<crate::dsp::TrackPoint> {
         &self.0.tracks
     }
 }
