@@ -94,7 +94,7 @@ pub struct BufferPool(Arc<Shelves>);
 struct Shelves {
     bytes: Shelf<u8>,
     samples: Shelf<f32>,
-    tracks: Shelf<crate::dsp::TrackPoint>,
+    tracks: Shelf<crate::section::TrackPoint>,
 }
 
 impl BufferPool {
@@ -109,8 +109,9 @@ impl BufferPool {
     pub fn samples(&self) -> &Shelf<f32> {
         &self.0.samples
     }
-    /// Densified chainage tracks.
-    pub fn tracks(&self) -> &Shelf<crate::dsp::TrackPoint> {
+    /// Densified chainage tracks (a passage's track: time, chainage and speed; the
+    /// distance-domain stage reads its time and chainage, see `section::TrackPoint::at`).
+    pub fn tracks(&self) -> &Shelf<crate::section::TrackPoint> {
         &self.0.tracks
     }
 }
@@ -153,7 +154,11 @@ mod tests {
         let big = Shelf::<f32>::MAX_BYTES / 4 / 2 + 1;
         s.give(Vec::with_capacity(big));
         s.give(Vec::with_capacity(big));
-        assert_eq!(s.len(), 1, "two buffers over half the bound each: one is kept");
+        assert_eq!(
+            s.len(),
+            1,
+            "two buffers over half the bound each: one is kept"
+        );
     }
 
     #[test]
