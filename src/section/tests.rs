@@ -63,17 +63,7 @@ pub(super) fn run(nan_at: Option<usize>, drop_chunk: Option<usize>) -> Vec<Passa
                 samples[10] = f32::NAN;
             }
         }
-        let c = AccelChunk {
-            header: stamp(t0),
-            sensor_id: "ab2R".into(),
-            location: 0,
-            side: 1,
-            axis: 0,
-            wheelset: 2,
-            chainage_m: f64::NAN,
-            sample_rate_hz: fs,
-            samples,
-        };
+        let c = ab2r(t0, samples);
         out.extend(a.push_accel(((t0 + 0.1) * 1e9) as u64 + 1_000_000_000, &c));
     }
     out.extend(a.finish());
@@ -219,6 +209,21 @@ pub(super) fn ab1l(t_stamp: f64, axis: u8, rate_hz: f64, samples: Vec<f32>) -> A
         wheelset: 1,
         chainage_m: f64::NAN,
         sample_rate_hz: rate_hz,
+        samples,
+    }
+}
+
+/// A chunk of sensor `ab2R` (axle box, wheelset 2, right) stamped at `t0`, 1 kHz.
+pub(super) fn ab2r(t0: f64, samples: Vec<f32>) -> AccelChunk {
+    AccelChunk {
+        header: stamp(t0),
+        sensor_id: "ab2R".into(),
+        location: 0,
+        side: 1,
+        axis: 0,
+        wheelset: 2,
+        chainage_m: f64::NAN,
+        sample_rate_hz: 1000.0,
         samples,
     }
 }

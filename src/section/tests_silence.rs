@@ -1,7 +1,7 @@
 //! Tests of the silences of receive time (`silence.rs`): a sensor that goes quiet, position
 //! fixes that stop, data that resumes, silences too short to count, extra ticks.
 
-use super::tests::{ab1l, fix, line, stamp, steady};
+use super::tests::{ab1l, ab2r, fix, line, steady};
 use super::*;
 use crate::msg::{AccelChunk, TrackPosition};
 
@@ -70,21 +70,6 @@ fn play(
     }
     out.extend(a.finish().into_iter().map(|p| (u64::MAX, p)));
     (out, a.take_warnings())
-}
-
-/// A chunk of sensor `ab2R` (axle box, wheelset 2, right) stamped at `t0`.
-fn ab2r(t0: f64, samples: Vec<f32>) -> AccelChunk {
-    AccelChunk {
-        header: stamp(t0),
-        sensor_id: "ab2R".into(),
-        location: 0,
-        side: 1,
-        axis: 0,
-        wheelset: 2,
-        chainage_m: f64::NAN,
-        sample_rate_hz: 1000.0,
-        samples,
-    }
 }
 
 /// Chunk k's 100 samples at 1 kHz, each the index of its sample time (sample i is at i ms).
