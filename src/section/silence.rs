@@ -76,7 +76,8 @@ impl Assembler {
     /// No fix since log time `last_ns` for `wait_ns`: the open passages closed at the last
     /// fix, the pending ones due now.
     fn close_for_positions(&mut self, last_ns: u64, wait_ns: u64) {
-        let decided_ns = last_ns.saturating_add(wait_ns);
+        // When the silence was over (never before the input taken last).
+        let decided_ns = last_ns.saturating_add(wait_ns).max(self.last_log_time_ns);
         let t_last = self.pos.last_t();
         let log_s = Self::log_s(last_ns);
         let why = format!("position fixes stopped at log time {log_s:.3} s");
@@ -113,11 +114,17 @@ impl Assembler {
     /// samples received, its pending ones due now.
     fn close_for_sensor(&mut self, key: &str, wait_ns: u64) {
         let wait_s = Self::log_s(wait_ns);
+        let last_input_ns = self.last_log_time_ns;
         let Some(s) = self.sensors.get_mut(key) else {
             return;
         };
         s.quiet = true;
-        let decided_ns = s.last_chunk_log_ns.saturating_add(wait_ns);
+        // When the silence was over, or the input taken last if later (a passage opened
+        // after the sensor had gone quiet).
+        let decided_ns = s
+            .last_chunk_log_ns
+            .saturating_add(wait_ns)
+            .max(last_input_ns);
         let log_s = Self::log_s(s.last_chunk_log_ns);
         // Half a sample past the last sample received: exactly the samples received.
         let received_to = s
