@@ -633,7 +633,6 @@ fn record_key(p: &Passage) -> RecordKey {
         p.passage_idx,
     )
 }
-mod shim;
 
 #[cfg(test)]
 mod tests;
