@@ -11,7 +11,7 @@
 //! options) is reported as a [`DspError`], never as a panic.
 
 mod peaks;
-mod resample;
+pub mod resample;
 mod roughness;
 mod welch;
 
