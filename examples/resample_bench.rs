@@ -3,7 +3,9 @@
 //! density (2 ms), ns per output sample.
 //! Usage: cargo run --release --example resample_bench [speed_kmh[c] ...] — a trailing `c` runs
 //! at constant speed (as the replay benchmark's bag; the signal is then decimated first).
-use corrmon::dsp::{resample_to_distance, ResampleOptions, TrackPoint};
+//! One [`Resampler`] serves all the runs (its work buffers and banks reused, as in an analysis
+//! worker; the outputs are dropped, not handed back).
+use corrmon::dsp::{ResampleOptions, Resampler, TrackPoint};
 use rand::{Rng, SeedableRng};
 
 fn main() {
@@ -28,6 +30,7 @@ fn main() {
         half_width: 6,
         ..Default::default()
     };
+    let mut resampler = Resampler::new();
     for (v_kmh, constant) in speeds {
         let wave = if constant { 0.0 } else { 0.05 };
         let v = v_kmh / 3.6;
@@ -49,7 +52,7 @@ fn main() {
         let mut len = 0;
         for _ in 0..15 {
             let t0 = std::time::Instant::now();
-            let out = resample_to_distance(&x, 0.0, fs, &track, &opts).unwrap();
+            let out = resampler.resample(&x, 0.0, fs, &track, &opts).unwrap();
             best = best.min(t0.elapsed().as_secs_f64());
             len = out.values.len();
         }

@@ -9,18 +9,26 @@
 //! This module knows nothing about MCAP, DDS, sections or configuration files: it takes slices
 //! and options and returns values. Bad input (too short, non-finite, non-monotonic, invalid
 //! options) is reported as a [`DspError`], never as a panic.
+//!
+//! State: the only process-wide stores are read-only tables built once (FFT plans and Hann
+//! windows per segment length, resampling kernels per option set); everything mutable (Welch
+//! buffers, resampling buffers and banks) is owned by the caller's [`WelchPlanner`] and
+//! [`Resampler`]. The only `unsafe` code is in `simd` (the run-time-detected AVX2/FMA paths,
+//! behind safe wrappers).
 
 mod peaks;
 pub mod resample;
 mod roughness;
+#[allow(unsafe_code)]
+mod simd;
 mod welch;
 
 pub use peaks::{
     find_peaks, prominence_at, Peak, PeakOptions, GUARD_BINS, MERGE_BINS, MIN_SIDE_BINS,
 };
 pub use resample::{
-    prepare_kernel, recycle_values, resample_many_to_distance, resample_to_distance,
-    DistanceSignal, ResampleOptions, Sample, TrackInterp, TrackPoint,
+    prepare_kernel, resample_many_to_distance, resample_to_distance, DistanceSignal,
+    ResampleOptions, Resampler, Sample, TrackInterp, TrackPoint,
 };
 pub use roughness::{
     roughness_excess_db, roughness_levels, ONE_THIRD_OCTAVE_CENTRES_CM, ROUGHNESS_REFERENCE_M,
@@ -77,14 +85,6 @@ fn ordered(lo: f64, hi: f64) -> bool {
 }
 
 /// The index of the first non-finite value, as a [`DspError::NonFinite`] naming `what`.
-/// True where the processor has AVX2 and FMA (run-time detection, cached by std): the
-/// condition under which `dsp` calls its functions compiled for them.
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn avx2_fma() -> bool {
-    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-}
-
 #[inline(always)]
 fn check_finite<T: Copy + Into<f64>>(what: &'static str, x: &[T]) -> Result<()> {
     // v·0 is 0 for a finite v and NaN for ±∞ and NaN; eight running sums of it stay finite

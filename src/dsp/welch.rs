@@ -26,6 +26,7 @@ use rustfft::num_complex::Complex;
 use rustfft::num_traits::{FromPrimitive, ToPrimitive};
 use rustfft::{Fft, FftNum, FftPlanner};
 
+use super::simd::{self, Isa, Routine};
 use super::{check_finite, ordered, positive_finite, DspError, Result};
 
 /// Segmenting of a Welch estimate.
@@ -171,6 +172,8 @@ impl FftFloat for f32 {
 
 /// FFT plans and windows by segment length, made once per process and shared by every
 /// [`WelchPlanner`] (each worker has its own): planning and the twiddle tables are paid once.
+/// A read-only table: an entry is complete when inserted, never changed or removed (the FFT
+/// plans are immutable); the planners' mutable buffers are their own.
 fn shared_plan<F: FftFloat>(n: usize) -> SharedPlan<F> {
     let cache = F::plans();
     // A poisoned lock still holds complete entries (an entry is inserted whole).
@@ -299,25 +302,31 @@ fn welch_into<T: Copy + Into<f64>, F: FftFloat>(
     opts: &WelchOptions,
     out: &mut Psd,
 ) -> Result<()> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports the feature the function is compiled for (checked
-        // just above).
-        return unsafe { welch_into_avx2(plans, x, sample_rate, opts, out) };
-    }
-    welch_into_portable(plans, x, sample_rate, opts, out)
+    simd::with_avx2(Welch {
+        plans,
+        x,
+        sample_rate,
+        opts,
+        out,
+    })
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn welch_into_avx2<T: Copy + Into<f64>, F: FftFloat>(
-    plans: &mut HashMap<usize, Plan<F>>,
-    x: &[T],
+/// The arguments of [`welch_into`], as the routine compiled per instruction set.
+struct Welch<'a, T, F: FftFloat> {
+    plans: &'a mut HashMap<usize, Plan<F>>,
+    x: &'a [T],
     sample_rate: f64,
-    opts: &WelchOptions,
-    out: &mut Psd,
-) -> Result<()> {
-    welch_into_portable(plans, x, sample_rate, opts, out)
+    opts: &'a WelchOptions,
+    out: &'a mut Psd,
+}
+
+impl<T: Copy + Into<f64>, F: FftFloat> Routine for Welch<'_, T, F> {
+    type Output = Result<()>;
+
+    #[inline(always)]
+    fn run<I: Isa>(self, _isa: I) -> Result<()> {
+        welch_into_portable(self.plans, self.x, self.sample_rate, self.opts, self.out)
+    }
 }
 
 /// `v` in the FFT's precision (exact for f64).
