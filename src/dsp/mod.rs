@@ -13,7 +13,7 @@
 //! State: the only process-wide stores are read-only tables built once (FFT plans and Hann
 //! windows per segment length, resampling kernels per option set); everything mutable (Welch
 //! buffers, resampling buffers and banks) is owned by the caller's [`WelchPlanner`] and
-//! [`Resampler`]. The only `unsafe` code is in `simd` (the run-time-detected AVX2/FMA paths,
+//! [`Resampler`]. All code outside safe Rust is in `simd` (the run-time-detected AVX2/FMA paths,
 //! behind safe wrappers).
 
 mod peaks;

@@ -323,9 +323,95 @@ struct Welch<'a, T, F: FftFloat> {
 impl<T: Copy + Into<f64>, F: FftFloat> Routine for Welch<'_, T, F> {
     type Output = Result<()>;
 
+    /// The estimate (windowing, FFTs, accumulation, scaling).
     #[inline(always)]
     fn run<I: Isa>(self, _isa: I) -> Result<()> {
-        welch_into_portable(self.plans, self.x, self.sample_rate, self.opts, self.out)
+        let Welch {
+            plans,
+            x,
+            sample_rate,
+            opts,
+            out,
+        } = self;
+        opts.validate()?;
+        if !(sample_rate.is_finite() && sample_rate > 0.0) {
+            return Err(DspError::BadOption {
+                name: "sample_rate",
+                value: sample_rate,
+                expected: "finite and > 0",
+            });
+        }
+        let n = opts.segment_len;
+        if x.len() < n {
+            return Err(DspError::TooShort {
+                what: "welch input",
+                len: x.len(),
+                needed: n,
+            });
+        }
+        check_finite("welch input", x)?;
+
+        let plan = plans.entry(n).or_insert_with(|| Plan::new(n));
+
+        let n_bins = n / 2 + 1;
+        out.bin_width = sample_rate / n as f64;
+        out.values.clear();
+        out.values.resize(n_bins, 0.0);
+        let acc = &mut out.values[..];
+
+        let step = opts.step();
+        let n_seg = opts.n_segments(x.len());
+        let mut seg = 0;
+        // Pairs of segments share one complex FFT.
+        while seg + 1 < n_seg {
+            let a = &x[seg * step..seg * step + n];
+            let b = &x[(seg + 1) * step..(seg + 1) * step + n];
+            let mean_a = mean(a);
+            let mean_b = mean(b);
+            for (((z, &xa), &xb), &w) in plan.buf.iter_mut().zip(a).zip(b).zip(plan.window.iter()) {
+                *z = Complex::new(
+                    narrow((xa.into() - mean_a) * w),
+                    narrow((xb.into() - mean_b) * w),
+                );
+            }
+            plan.fft
+                .process_with_scratch(&mut plan.buf, &mut plan.scratch);
+            let z = &plan.buf;
+            acc[0] += widen(z[0].norm_sqr());
+            // Bin k pairs z[k] with z[n − k], k = 1 … n_bins − 1 (written with a reversed
+            // iterator so that the loop vectorises).
+            let mirrored = z[n + 1 - n_bins..].iter().rev();
+            for ((p, zk), zm) in acc[1..].iter_mut().zip(&z[1..n_bins]).zip(mirrored) {
+                *p += 0.5 * (widen(zk.norm_sqr()) + widen(zm.norm_sqr()));
+            }
+            seg += 2;
+        }
+        if seg < n_seg {
+            let a = &x[seg * step..seg * step + n];
+            let mean_a = mean(a);
+            for ((z, &xa), &w) in plan.buf.iter_mut().zip(a).zip(plan.window.iter()) {
+                *z = Complex::new(narrow((xa.into() - mean_a) * w), F::zero());
+            }
+            plan.fft
+                .process_with_scratch(&mut plan.buf, &mut plan.scratch);
+            for (p, z) in acc.iter_mut().zip(&plan.buf) {
+                *p += widen(z.norm_sqr());
+            }
+        }
+
+        // Density scaling, mean over segments, one-sided doubling (not DC, not an even-length
+        // Nyquist bin).
+        let scale = 1.0 / (sample_rate * plan.window_sq_sum * n_seg as f64);
+        let doubled_end = if n % 2 == 0 { n_bins - 1 } else { n_bins };
+        for (k, p) in acc.iter_mut().enumerate() {
+            let s = if k >= 1 && k < doubled_end {
+                2.0 * scale
+            } else {
+                scale
+            };
+            *p *= s;
+        }
+        Ok(())
     }
 }
 
@@ -339,95 +425,6 @@ fn narrow<F: FftFloat>(v: f64) -> F {
 #[inline(always)]
 fn widen<F: FftFloat>(v: F) -> f64 {
     v.to_f64().unwrap_or(f64::NAN)
-}
-
-#[inline(always)]
-fn welch_into_portable<T: Copy + Into<f64>, F: FftFloat>(
-    plans: &mut HashMap<usize, Plan<F>>,
-    x: &[T],
-    sample_rate: f64,
-    opts: &WelchOptions,
-    out: &mut Psd,
-) -> Result<()> {
-    opts.validate()?;
-    if !(sample_rate.is_finite() && sample_rate > 0.0) {
-        return Err(DspError::BadOption {
-            name: "sample_rate",
-            value: sample_rate,
-            expected: "finite and > 0",
-        });
-    }
-    let n = opts.segment_len;
-    if x.len() < n {
-        return Err(DspError::TooShort {
-            what: "welch input",
-            len: x.len(),
-            needed: n,
-        });
-    }
-    check_finite("welch input", x)?;
-
-    let plan = plans.entry(n).or_insert_with(|| Plan::new(n));
-
-    let n_bins = n / 2 + 1;
-    out.bin_width = sample_rate / n as f64;
-    out.values.clear();
-    out.values.resize(n_bins, 0.0);
-    let acc = &mut out.values[..];
-
-    let step = opts.step();
-    let n_seg = opts.n_segments(x.len());
-    let mut seg = 0;
-    // Pairs of segments share one complex FFT.
-    while seg + 1 < n_seg {
-        let a = &x[seg * step..seg * step + n];
-        let b = &x[(seg + 1) * step..(seg + 1) * step + n];
-        let mean_a = mean(a);
-        let mean_b = mean(b);
-        for (((z, &xa), &xb), &w) in plan.buf.iter_mut().zip(a).zip(b).zip(plan.window.iter()) {
-            *z = Complex::new(
-                narrow((xa.into() - mean_a) * w),
-                narrow((xb.into() - mean_b) * w),
-            );
-        }
-        plan.fft
-            .process_with_scratch(&mut plan.buf, &mut plan.scratch);
-        let z = &plan.buf;
-        acc[0] += widen(z[0].norm_sqr());
-        // Bin k pairs z[k] with z[n − k], k = 1 … n_bins − 1 (written with a reversed
-        // iterator so that the loop vectorises).
-        let mirrored = z[n + 1 - n_bins..].iter().rev();
-        for ((p, zk), zm) in acc[1..].iter_mut().zip(&z[1..n_bins]).zip(mirrored) {
-            *p += 0.5 * (widen(zk.norm_sqr()) + widen(zm.norm_sqr()));
-        }
-        seg += 2;
-    }
-    if seg < n_seg {
-        let a = &x[seg * step..seg * step + n];
-        let mean_a = mean(a);
-        for ((z, &xa), &w) in plan.buf.iter_mut().zip(a).zip(plan.window.iter()) {
-            *z = Complex::new(narrow((xa.into() - mean_a) * w), F::zero());
-        }
-        plan.fft
-            .process_with_scratch(&mut plan.buf, &mut plan.scratch);
-        for (p, z) in acc.iter_mut().zip(&plan.buf) {
-            *p += widen(z.norm_sqr());
-        }
-    }
-
-    // Density scaling, mean over segments, one-sided doubling (not DC, not an even-length
-    // Nyquist bin).
-    let scale = 1.0 / (sample_rate * plan.window_sq_sum * n_seg as f64);
-    let doubled_end = if n % 2 == 0 { n_bins - 1 } else { n_bins };
-    for (k, p) in acc.iter_mut().enumerate() {
-        let s = if k >= 1 && k < doubled_end {
-            2.0 * scale
-        } else {
-            scale
-        };
-        *p *= s;
-    }
-    Ok(())
 }
 
 /// Mean with eight independent partial sums (vectorisable; a single running sum is one long
