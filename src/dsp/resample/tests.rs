@@ -666,3 +666,49 @@ fn signals_resampled_together_are_each_resampled_alone() {
         Err(DspError::NonFinite { index: 500, .. })
     ));
 }
+
+/// One resampler reused (its work buffers, handed-back outputs and banks carried from call to
+/// call, more banks than it keeps, so some are evicted and rebuilt) gives bit for bit what a
+/// fresh one gives, call after call, on the direct and the decimated path.
+#[test]
+fn a_reused_resampler_gives_what_a_fresh_one_gives() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+    let fs = 20480.0;
+    let n = 20480 + 13;
+    let x: Vec<f32> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let mut reused = Resampler::new();
+    for (k, (v0, v1)) in [(30.0, 10.0), (3.0, 2.0), (12.0, 25.0), (30.0, 10.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let t_end = n as f64 / fs;
+        let a = (v1 - v0) / t_end;
+        let track: Vec<TrackPoint> = (0..=40)
+            .map(|i| {
+                let t = i as f64 * t_end / 40.0;
+                TrackPoint {
+                    time_s: t,
+                    chainage_m: v0 * t + 0.5 * a * t * t,
+                }
+            })
+            .collect();
+        let o = ResampleOptions {
+            half_width: 6 + 2 * (k % 2),
+            ..Default::default()
+        };
+        let fresh = resample_to_distance(&x, 0.0, fs, &track, &o).unwrap();
+        let again = reused.resample(&x, 0.0, fs, &track, &o).unwrap();
+        assert_eq!(fresh.x0_m, again.x0_m);
+        assert!(
+            fresh.values.len() == again.values.len()
+                && fresh
+                    .values
+                    .iter()
+                    .zip(&again.values)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "call {k}: the reused resampler differs"
+        );
+        reused.recycle_values(again.values);
+    }
+}
