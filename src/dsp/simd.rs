@@ -10,9 +10,10 @@
 //! the same values bit for bit.
 //!
 //! Everything outside is safe to call: an [`Avx2Fma`] value exists only where the processor has
-//! the features (its only maker is [`Avx2Fma::detect`]), and an [`Args8`] only as made by
-//! [`Isa::args8`], whose offsets [`Isa::lerp_dot8`] relies on (checked against the rows and
-//! the signal it is given). Pure arithmetic: no I/O, no state.
+//! the features (its only maker is [`Avx2Fma::detect`]), a [`BankRows`] only of the shape it
+//! claims (checked when made), and an [`Args8`] only as made by [`Isa::args8`] for a bank,
+//! whose offsets [`Isa::lerp_dot8`] relies on (the signal's length checked). Pure arithmetic:
+//! no I/O, no state.
 
 use super::resample::{floor_pos, BANK_PHASES};
 
@@ -71,20 +72,58 @@ fn run_avx2<R: Routine>(r: R) -> R::Output {
     r.run(Portable)
 }
 
-/// Eight bank outputs' first row offsets into the bank's rows (the second row follows it),
-/// first sample indices and fractions, for rows of `len` taps and a signal of `x_len`
-/// samples; every row and sample range checked to lie inside when made ([`Isa::args8`]).
-pub(super) struct Args8 {
+/// A polyphase bank's weights: (`BANK_PHASES` + 1) rows of `len` taps (a multiple of 8), row
+/// p for an output at fraction p / `BANK_PHASES` past an input sample, `left` taps before it;
+/// the shape is checked when made, so the inner products rely on it unchecked.
+pub(in crate::dsp) struct BankRows {
+    left: usize,
+    len: usize,
+    rows: Vec<f32>,
+}
+
+impl BankRows {
+    /// The bank of these rows. Panics unless `len` is a multiple of 8 and `rows` holds
+    /// `BANK_PHASES` + 1 rows of `len` taps.
+    pub(in crate::dsp) fn new(left: usize, len: usize, rows: Vec<f32>) -> BankRows {
+        assert!(
+            len % 8 == 0 && rows.len() == (BANK_PHASES + 1) * len,
+            "bank rows: {} weights in rows of {len}",
+            rows.len()
+        );
+        BankRows { left, len, rows }
+    }
+
+    /// Taps before ⌊u⌋ in a row.
+    #[inline(always)]
+    pub(in crate::dsp) fn left(&self) -> usize {
+        self.left
+    }
+
+    /// Taps per row, a multiple of 8.
+    #[inline(always)]
+    pub(in crate::dsp) fn taps(&self) -> usize {
+        self.len
+    }
+
+    /// All rows, one after the other.
+    #[inline(always)]
+    pub(in crate::dsp) fn rows(&self) -> &[f32] {
+        &self.rows
+    }
+}
+
+/// Eight outputs' first row offsets into a bank's rows (the second row follows it), first
+/// sample indices and fractions, for that bank and a signal of `x_len` samples; every row and
+/// sample range checked to lie inside when made ([`Isa::args8`], the only maker).
+pub(super) struct Args8<'b> {
     rows: [usize; 8],
     starts: [usize; 8],
     f: [f32; 8],
-    len: usize,
+    bank: &'b BankRows,
     x_len: usize,
 }
 
-/// An instruction set, and the polyphase bank's inner products in it. A bank holds
-/// (`BANK_PHASES` + 1) rows of `len` weights (`len` a multiple of 8); row p is for an output
-/// at fraction p / `BANK_PHASES` past an input sample.
+/// An instruction set, and the polyphase bank's inner products in it ([`BankRows`]).
 pub(super) trait Isa: Copy {
     /// Σ a[i]·x[i] + f·(Σ b[i]·x[i] − Σ a[i]·x[i]) in single precision over slices of one
     /// length, a multiple of 8 (see [`lerp_dot_portable`]; the same value on every path).
@@ -92,19 +131,18 @@ pub(super) trait Isa: Copy {
 
     /// For eight fractional sample indices `us`, the rows (⌊phase⌋ of the fraction, at most
     /// `BANK_PHASES` − 1), first samples (`left` taps before ⌊u⌋) and fractions of the
-    /// outputs of a bank with rows of `len` taps over a signal of `x_len` samples; `None` if
-    /// any row would overhang an end of the signal.
+    /// outputs of `bank` over a signal of `x_len` samples; `None` if any row would overhang an
+    /// end of the signal.
     #[inline(always)]
-    fn args8(self, left: usize, len: usize, x_len: usize, us: &[f64; 8]) -> Option<Args8> {
-        args8_portable(left, len, x_len, us)
+    fn args8<'b>(self, bank: &'b BankRows, x_len: usize, us: &[f64; 8]) -> Option<Args8<'b>> {
+        args8_portable(bank, x_len, us)
     }
 
-    /// Eight [`lerp_dot`](Self::lerp_dot)s of the bank `rows` over `x` at `args` (from
-    /// [`args8`](Self::args8) for these rows and a signal of `x.len()` samples), each rounded
-    /// exactly as one alone.
+    /// Eight [`lerp_dot`](Self::lerp_dot)s of the bank of `args` over `x` (a signal of the
+    /// length `args` was made for), each rounded exactly as one alone.
     #[inline(always)]
-    fn lerp_dot8(self, rows: &[f32], x: &[f32], args: &Args8) -> [f32; 8] {
-        let n = args.len;
+    fn lerp_dot8(self, x: &[f32], args: &Args8<'_>) -> [f32; 8] {
+        let (rows, n) = (&args.bank.rows[..], args.bank.len);
         std::array::from_fn(|k| {
             let (r, s) = (args.rows[k], args.starts[k]);
             self.lerp_dot(
@@ -175,8 +213,8 @@ impl Isa for Avx2Fma {
     /// differences and products (no fused operations), so the same values; positions outside
     /// [0, 2³¹) go the portable way.
     #[inline(always)]
-    fn args8(self, left: usize, len: usize, x_len: usize, us: &[f64; 8]) -> Option<Args8> {
-        assert!(len % 8 == 0, "bank rows of a multiple of 8 taps");
+    fn args8<'b>(self, bank: &'b BankRows, x_len: usize, us: &[f64; 8]) -> Option<Args8<'b>> {
+        let (left, len) = (bank.left, bank.len);
         use std::arch::x86_64::*;
         // SAFETY: the processor has AVX2 and FMA (`self` exists only then); the loads and stores are of 4 f64, 4
         // i32 and 4 f32 within arrays of 8.
@@ -197,7 +235,7 @@ impl Isa for Avx2Fma {
                 ),
             );
             if _mm256_movemask_pd(inside) != 0xF {
-                return args8_portable(left, len, x_len, us);
+                return args8_portable(bank, x_len, us);
             }
             let phases = _mm256_set1_pd(BANK_PHASES as f64);
             let last = _mm_set1_epi32((BANK_PHASES - 1) as i32);
@@ -217,7 +255,7 @@ impl Isa for Avx2Fma {
                 rows: [0; 8],
                 starts: [0; 8],
                 f,
-                len,
+                bank,
                 x_len,
             };
             for k in 0..8 {
@@ -238,18 +276,19 @@ impl Isa for Avx2Fma {
     /// ((l₀+l₄ + l₂+l₆) + (l₁+l₅ + l₃+l₇)), so each value is bit-identical to `lerp_dot`'s;
     /// the eight independent chains and the shared reduction are what make it faster.
     #[inline(always)]
-    fn lerp_dot8(self, rows: &[f32], x: &[f32], args: &Args8) -> [f32; 8] {
+    fn lerp_dot8(self, x: &[f32], args: &Args8<'_>) -> [f32; 8] {
         use std::arch::x86_64::*;
-        let n = args.len;
+        let (rows, n) = (&args.bank.rows[..], args.bank.len);
         assert!(
-            rows.len() >= (BANK_PHASES + 1) * n && x.len() >= args.x_len,
-            "the bank rows and a signal of the length `args` were made for"
+            x.len() >= args.x_len,
+            "a signal of the length `args` was made for"
         );
         // SAFETY: the processor has AVX2 and FMA (`self` exists only then); every row offset
-        // r and start s come from `args8` (the only maker of `Args8`) for rows of n taps and
-        // a signal of x_len samples, so r + 2n ≤ (BANK_PHASES + 1)·n ≤ rows.len()
+        // r and start s come from `args8` (the only maker of `Args8`) for this bank (rows of
+        // n taps, n a multiple of 8, (BANK_PHASES + 1)·n weights: checked by `BankRows::new`)
+        // and a signal of x_len samples, so r + 2n ≤ (BANK_PHASES + 1)·n = rows.len()
         // (r = p·n, p ≤ BANK_PHASES − 1) and s + n ≤ x_len ≤ x.len() (asserted above);
-        // every load reads 8 floats at i < n, n a multiple of 8 (asserted by `args8`).
+        // every load reads 8 floats at i < n.
         unsafe {
             let mut v = [_mm256_setzero_ps(); 8];
             for (k, vk) in v.iter_mut().enumerate() {
@@ -295,13 +334,13 @@ impl Isa for Avx2Fma {
 
 /// [`Isa::args8`] portable: per position ⌊u⌋, its row start and its phase row and fraction.
 #[inline(always)]
-fn args8_portable(left: usize, len: usize, x_len: usize, us: &[f64; 8]) -> Option<Args8> {
-    assert!(len % 8 == 0, "bank rows of a multiple of 8 taps");
+fn args8_portable<'b>(bank: &'b BankRows, x_len: usize, us: &[f64; 8]) -> Option<Args8<'b>> {
+    let (left, len) = (bank.left, bank.len);
     let mut a = Args8 {
         rows: [0; 8],
         starts: [0; 8],
         f: [0.0; 8],
-        len,
+        bank,
         x_len,
     };
     for (k, &u) in us.iter().enumerate() {

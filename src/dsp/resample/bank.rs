@@ -10,7 +10,7 @@ use std::sync::Arc;
 use super::floor_pos;
 use super::grid::GridPoints;
 use super::kernel::{Kernel, KERNEL_PHASES};
-use crate::dsp::simd::{self, Isa, Routine};
+use crate::dsp::simd::{self, BankRows, Isa, Routine};
 
 /// Bandwidth ratios per octave for which polyphase banks are built: a grid point's ratio is
 /// rounded down to the grid (the pass band narrows by at most 0.27 %, never widens).
@@ -28,12 +28,8 @@ const BANK_CACHE: usize = 48;
 /// is the linear interpolation of the two rows' dot products with the same samples, so it
 /// costs two contiguous, vectorisable dot products instead of a table lookup per tap.
 pub(super) struct Bank {
-    /// Taps before ⌊u⌋ in a row.
-    left: usize,
-    /// Taps per row, a multiple of 8 (zero-padded).
-    len: usize,
-    /// (BANK_PHASES + 1) rows of `len` weights.
-    rows: Vec<f32>,
+    /// (BANK_PHASES + 1) rows of weights, a multiple of 8 taps each (zero-padded).
+    w: BankRows,
 }
 
 /// (half_width, cutoff bits, ratio grid index, the bank or `None` if the kernel is too wide).
@@ -92,7 +88,9 @@ impl Bank {
                 *r = (wk / sum) as f32;
             }
         }
-        Some(Bank { left, len, rows })
+        Some(Bank {
+            w: BankRows::new(left, len, rows),
+        })
     }
 
     /// The output at fractional sample index `u` ≥ 0, or `None` where the row would overhang
@@ -108,13 +106,14 @@ impl Bank {
     #[inline(always)]
     fn lerp_args<'a>(&'a self, x: &'a [f32], u: f64) -> Option<Lerp<'a>> {
         let j0 = floor_pos(u);
-        let start = j0.checked_sub(self.left)?;
-        let taps = x.get(start..start + self.len)?;
+        let (len, rows) = (self.w.taps(), self.w.rows());
+        let start = j0.checked_sub(self.w.left())?;
+        let taps = x.get(start..start + len)?;
         let phase = (u - j0 as f64) * BANK_PHASES as f64;
         let p = floor_pos(phase).min(BANK_PHASES - 1);
         let f = (phase - p as f64) as f32;
-        let r0 = &self.rows[p * self.len..(p + 1) * self.len];
-        let r1 = &self.rows[(p + 1) * self.len..(p + 2) * self.len];
+        let r0 = &rows[p * len..(p + 1) * len];
+        let r1 = &rows[(p + 1) * len..(p + 2) * len];
         Some((r0, r1, taps, f))
     }
 
@@ -124,8 +123,8 @@ impl Bank {
     #[cfg(test)]
     #[inline(always)]
     pub(super) fn eval8<I: Isa>(&self, isa: I, x: &[f32], us: &[f64; 8]) -> Option<[f32; 8]> {
-        let args = isa.args8(self.left, self.len, x.len(), us)?;
-        Some(isa.lerp_dot8(&self.rows, x, &args))
+        let args = isa.args8(&self.w, x.len(), us)?;
+        Some(isa.lerp_dot8(x, &args))
     }
 }
 
@@ -206,10 +205,10 @@ impl Routine for Interpolate<'_, '_> {
             // one.
             if rs.iter().all(|&r| r >= cur.lo && r < cur.hi) {
                 if let Some(bank) = cur.bank.as_ref() {
-                    if let Some(args) = isa.args8(bank.left, bank.len, x_len, &us) {
+                    if let Some(args) = isa.args8(&bank.w, x_len, &us) {
                         // Every signal of `xs` has `x_len` samples (asserted by `interpolate`).
                         for (x, out) in xs.iter().zip(outs.iter_mut()) {
-                            out.extend_from_slice(&isa.lerp_dot8(&bank.rows, x, &args));
+                            out.extend_from_slice(&isa.lerp_dot8(x, &args));
                         }
                         continue;
                     }
