@@ -106,6 +106,9 @@ impl Decimator {
         let n_dec = (n - 1) / f + 1;
         empty_with_capacity(y, n_dec);
         y.resize(n_dec, 0.0);
+        // From here on slices: their bounds stay in registers (through the `Vec`s, which
+        // reach this loop inside a routine's argument struct, every access reloaded them).
+        let y = &mut y[..];
         // Tap k reads x[m·f + k − half] = component p (x[i·f + p]) at index m + q, with
         // k − half = q·f + p, q in [q_lo, q_hi].
         let q_lo = -(half.div_ceil(f) as isize);
@@ -120,6 +123,7 @@ impl Decimator {
         let len = DECIMATION_SPAN + reach;
         empty_with_capacity(phases, f * len);
         phases.resize(f * len, 0.0);
+        let phases = &mut phases[..];
         let offsets: Vec<(usize, usize)> = (0..taps.len())
             .map(|k| {
                 let d = k as isize - half as isize;
