@@ -15,7 +15,6 @@ pub mod config;
 pub mod msg;
 pub mod ingest;
 pub mod section;
-#[allow(unsafe_code)]
 pub mod dsp;
 pub mod spectra;
 pub mod judge;
