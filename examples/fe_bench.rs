@@ -12,7 +12,8 @@
 use corrmon::fe::assemble::{self as asm, from_triplets, Reduction};
 use corrmon::fe::eigen::{self, SliceOptions};
 use corrmon::fe::projection::Projection;
-use corrmon::fe::{hex, mtx, section, FeError};
+use corrmon::fe::{hex, section, FeError};
+use corrmon::modes::mtx;
 use faer::sparse::{SparseColMat, Triplet};
 
 mod common;

@@ -12,16 +12,16 @@
 
 pub mod buffers;
 pub mod config;
-pub mod msg;
-pub mod ingest;
-pub mod section;
 pub mod dsp;
-pub mod spectra;
-pub mod judge;
 pub mod fe;
+pub mod ingest;
+pub mod judge;
 pub mod modes;
 pub mod monitor;
+pub mod msg;
 pub mod record;
 pub mod replay;
+pub mod section;
 pub mod sim;
 pub mod simulate;
+pub mod spectra;

@@ -331,16 +331,19 @@ fn main() -> ExitCode {
             line,
             scenario,
             out,
-        } => match corrmon::simulate::simulate_to_bag(&line, &scenario, &out, cli.config.as_deref()) {
-            Ok(summary) => {
-                println!("{summary}");
-                ExitCode::SUCCESS
+        } => {
+            match corrmon::simulate::simulate_to_bag(&line, &scenario, &out, cli.config.as_deref())
+            {
+                Ok(summary) => {
+                    println!("{summary}");
+                    ExitCode::SUCCESS
+                }
+                Err((code, msg)) => {
+                    eprintln!("corrmon: {msg}");
+                    ExitCode::from(code)
+                }
             }
-            Err((code, msg)) => {
-                eprintln!("corrmon: {msg}");
-                ExitCode::from(code)
-            }
-        },
+        }
     }
 }
 

@@ -74,4 +74,3 @@ pub fn simulate_to_bag(
         truth_path.display()
     ))
 }
-

@@ -17,7 +17,6 @@ pub mod eigen;
 pub mod hex;
 pub mod inputs;
 pub mod model;
-pub mod mtx;
 pub mod projection;
 pub mod reference;
 pub mod section;

@@ -419,24 +419,4 @@ impl SectionSolver {
             })
             .collect())
     }
-
-    /// Writes K₀, M, C, the friction matrices (free DOFs) and the reduced state matrix of the
-    /// full-damping, unit-μ derived case to `dir` (Matrix Market).
-    pub fn export(&self, model: &Model, dir: &std::path::Path, case: &Case) -> Result<(), String> {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let wr = |name: &str, a: &SparseColMat<usize, f64>| {
-            super::mtx::save_sparse(&dir.join(name), a).map_err(|e| format!("{name}: {e}"))
-        };
-        wr("K.mtx", &model.k0)?;
-        wr("M.mtx", &model.m)?;
-        wr("C.mtx", &model.c)?;
-        for (i, f) in model.friction.iter().enumerate() {
-            wr(&format!("Kf_wheel{}_axis{}.mtx", i / 3, i % 3), f)?;
-        }
-        let a = self
-            .projection
-            .state_matrix(&self.weights(case), case.damping_scale)
-            .map_err(|e| e.to_string())?;
-        super::mtx::save_dense(&dir.join("A.mtx"), a.as_ref()).map_err(|e| format!("A.mtx: {e}"))
-    }
 }

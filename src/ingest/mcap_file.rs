@@ -20,10 +20,7 @@ use mcap::records::{op, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;
 
-use super::{
-    check_channel, AfterTime, Ctx, IngestError, Kind, Place, Received,
-    Result, Secs,
-};
+use super::{check_channel, AfterTime, Ctx, IngestError, Kind, Place, Received, Result, Secs};
 
 /// How messages are put in log-time order, and the bound of that reordering.
 pub const REORDER_NOTE: &str = "Messages are delivered in log-time order. With a summary \

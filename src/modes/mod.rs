@@ -17,6 +17,7 @@
 //! says so) is given the retarding longitudinal direction (assumption: no curving creep there).
 
 pub mod inputs;
+pub mod mtx;
 
 pub use inputs::{
     builtin_track_inputs, builtin_vehicle_inputs, config_side, fe_side, section_inputs,
@@ -57,7 +58,6 @@ const MODEL_SOURCES: &[(&str, &str)] = &[
     ("fe/inputs.rs", include_str!("../fe/inputs.rs")),
     ("fe/mod.rs", include_str!("../fe/mod.rs")),
     ("fe/model.rs", include_str!("../fe/model.rs")),
-    ("fe/mtx.rs", include_str!("../fe/mtx.rs")),
     ("fe/projection.rs", include_str!("../fe/projection.rs")),
     ("fe/reference.rs", include_str!("../fe/reference.rs")),
     ("fe/section.rs", include_str!("../fe/section.rs")),
@@ -87,6 +87,7 @@ const MODEL_SOURCES: &[(&str, &str)] = &[
     ),
     ("modes/inputs.rs", include_str!("../modes/inputs.rs")),
     ("modes/mod.rs", include_str!("../modes/mod.rs")),
+    ("modes/mtx.rs", include_str!("../modes/mtx.rs")),
 ];
 
 /// MODEL_VERSION and the hash of [`MODEL_SOURCES`] (computed once).
@@ -698,7 +699,7 @@ fn solve_group(
     if let Some(dir) = &opts.export_dir {
         let sub = dir.join(&first.id);
         let case = section_case(first, opts.variants[0]);
-        if let Err(e) = solver.export(&model, &sub, &case) {
+        if let Err(e) = mtx::export(&solver, &model, &sub, &case) {
             eprintln!("corrmon: matrices of {} not exported: {e}", first.id);
         }
     }

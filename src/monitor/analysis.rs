@@ -115,7 +115,10 @@ impl Job {
                 analyser.analyse_many(&refs, settings, limits, circumference, cap)
             });
             let rs: Vec<Result<_, String>> = match std::panic::catch_unwind(run) {
-                Ok(rs) => rs.into_iter().map(|r| r.map_err(|e| e.to_string())).collect(),
+                Ok(rs) => rs
+                    .into_iter()
+                    .map(|r| r.map_err(|e| e.to_string()))
+                    .collect(),
                 // One by one, so that only the passage at fault is lost.
                 Err(_) => {
                     *analyser = Analyser::new();

@@ -65,7 +65,11 @@ pub struct PeakRecord {
 
 /// The passage's peaks with the vehicle signatures of `sigs` marked
 /// ([`PeakKind::VehicleSignature`]); every peak is tested against the unmarked list.
-pub fn mark_signatures(s: &PassageSpectra, sensor_id: &str, sigs: &SignatureSet) -> Vec<DominantPeak> {
+pub fn mark_signatures(
+    s: &PassageSpectra,
+    sensor_id: &str,
+    sigs: &SignatureSet,
+) -> Vec<DominantPeak> {
     let mut peaks = s.peaks.clone();
     for p in &mut peaks {
         if sigs.explains(sensor_id, p, &s.peaks, &s.speeds) {

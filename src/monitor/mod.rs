@@ -187,7 +187,8 @@ impl Monitor {
             pool,
             options,
         } = setup;
-        let mut assembler = Assembler::with_pool(line.clone(), options.assembler.clone(), pool.clone());
+        let mut assembler =
+            Assembler::with_pool(line.clone(), options.assembler.clone(), pool.clone());
         // The samples are copied out and the tracks densified by whoever runs the jobs.
         assembler.defer_materialisation(true);
         let n = line.sections.len();
@@ -365,7 +366,9 @@ impl Monitor {
         match self.waiting.iter_mut().find(|(k, _, _)| *k == key) {
             Some((_, _, group)) => group.push(p),
             None => {
-                let due = p.decided_log_time_ns.saturating_add(self.opts.sibling_wait_ns);
+                let due = p
+                    .decided_log_time_ns
+                    .saturating_add(self.opts.sibling_wait_ns);
                 self.waiting.push((key, due, vec![p]));
             }
         }
@@ -592,7 +595,8 @@ impl Monitor {
             (None, Some(_)) => {
                 let old = self.published_alerts.remove(&key).expect("present");
                 let why = self.withdrawal_reason(key, &old);
-                let w = judging::withdrawal(&old, decided_ns.max(old.header.stamp.as_nanos()), &why);
+                let w =
+                    judging::withdrawal(&old, decided_ns.max(old.header.stamp.as_nanos()), &why);
                 self.withdrawals.push(w.clone());
                 self.events.push_back(Event::Alert(Box::new(w)));
             }

@@ -58,7 +58,10 @@ fn siblings_are_dispatched_together() {
     let j = m.poll_job().unwrap();
     assert_eq!(j.seq, 0);
     assert_eq!(ids(j), ["wayside"]);
-    assert!(m.poll_job().is_none(), "siblings handed out before their wait is over");
+    assert!(
+        m.poll_job().is_none(),
+        "siblings handed out before their wait is over"
+    );
     m.release(5 * s + m.opts.sibling_wait_ns);
     let j = m.poll_job().unwrap();
     assert_eq!(j.seq, 1);

@@ -210,7 +210,10 @@ fn record_thread(
                     raw,
                 } => {
                     let (type_name, schema) = if accel {
-                        (<AccelChunk as crate::msg::RosMessage>::TYPE_NAME, &accel_schema)
+                        (
+                            <AccelChunk as crate::msg::RosMessage>::TYPE_NAME,
+                            &accel_schema,
+                        )
                     } else {
                         (
                             <TrackPosition as crate::msg::RosMessage>::TYPE_NAME,
@@ -339,10 +342,10 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         let mut outstanding = 0usize;
         // Hands out the monitor's jobs, takes the results in, sends the events to the sinks.
         let turn = |monitor: &mut Monitor,
-                        outstanding: &mut usize,
-                        to_record: &mut Vec<ToRecord>,
-                        outcome: &mut ReplayOutcome,
-                        wait: bool| {
+                    outstanding: &mut usize,
+                    to_record: &mut Vec<ToRecord>,
+                    outcome: &mut ReplayOutcome,
+                    wait: bool| {
             while let Some(job) = monitor.poll_job() {
                 *outstanding += 1;
                 let _ = job_tx.send(job);
@@ -409,7 +412,13 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                 }
                 bytes_done = Some(read.bytes_done);
             }
-            turn(&mut monitor, &mut outstanding, &mut to_record, &mut outcome, false);
+            turn(
+                &mut monitor,
+                &mut outstanding,
+                &mut to_record,
+                &mut outcome,
+                false,
+            );
             // Once per batch (the bar takes a lock and the time per update).
             if let Some(b) = bytes_done {
                 bar.set_position(b);
@@ -426,9 +435,21 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         }
         monitor.finish();
         while !monitor.is_idle() {
-            turn(&mut monitor, &mut outstanding, &mut to_record, &mut outcome, true);
+            turn(
+                &mut monitor,
+                &mut outstanding,
+                &mut to_record,
+                &mut outcome,
+                true,
+            );
         }
-        turn(&mut monitor, &mut outstanding, &mut to_record, &mut outcome, false);
+        turn(
+            &mut monitor,
+            &mut outstanding,
+            &mut to_record,
+            &mut outcome,
+            false,
+        );
         drop(job_tx);
         if recording {
             let counts = RunCounts {

@@ -144,7 +144,10 @@ pub fn summary_table(o: &ReplayOutcome) -> String {
                     format!("  {}", g.sensor_id),
                     format!("{:.1} mm", g.wavelength_mm),
                     g.kind.to_string(),
-                    format!("seen in {}/{} sections", g.sections_seen, g.sections_analysed),
+                    format!(
+                        "seen in {}/{} sections",
+                        g.sections_seen, g.sections_analysed
+                    ),
                 ]
             })
             .collect();
@@ -195,7 +198,11 @@ mod tests {
     fn table_columns_line_up() {
         let rows = vec![
             vec!["a".to_string(), "1.0".into(), "x".into()],
-            vec!["a-very-long-sensor-id".to_string(), "123.5".into(), "y".into()],
+            vec![
+                "a-very-long-sensor-id".to_string(),
+                "123.5".into(),
+                "y".into(),
+            ],
         ];
         let t = table(&rows, &[1]);
         let lines: Vec<&str> = t.lines().collect();

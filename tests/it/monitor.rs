@@ -141,8 +141,10 @@ fn rechunked(msgs: &[(u64, Frame)], lengths: &[usize]) -> Vec<(u64, Input)> {
 
 /// The first field where two JSON objects differ, both values shown.
 fn first_difference(a: &str, b: &str) -> String {
-    let (a, b): (serde_json::Value, serde_json::Value) =
-        (serde_json::from_str(a).unwrap(), serde_json::from_str(b).unwrap());
+    let (a, b): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_str(a).unwrap(),
+        serde_json::from_str(b).unwrap(),
+    );
     let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else {
         return format!("{a} vs {b}");
     };
@@ -150,7 +152,11 @@ fn first_difference(a: &str, b: &str) -> String {
         .filter(|(k, v)| b.get(*k) != Some(v))
         .map(|(k, v)| {
             let (x, y) = (v.to_string(), b[k].to_string());
-            format!("{k}: {} vs {}", &x[..x.len().min(160)], &y[..y.len().min(160)])
+            format!(
+                "{k}: {} vs {}",
+                &x[..x.len().min(160)],
+                &y[..y.len().min(160)]
+            )
         })
         .collect::<Vec<_>>()
         .join("\n")
@@ -170,10 +176,8 @@ fn monitor_fed_from_memory_equals_replay_whatever_the_chunking() {
     assert!(want.sections.len() >= 10 && !want.alerts.is_empty());
     let msgs = messages(&bag);
 
-    let (records, alerts, events) = feed(
-        &line,
-        msgs.iter().map(|(t, f)| (*t, as_input(f.clone()))),
-    );
+    let (records, alerts, events) =
+        feed(&line, msgs.iter().map(|(t, f)| (*t, as_input(f.clone()))));
     assert_eq!(json(&records), json(&want.sections));
     assert_eq!(json(&alerts), json(&want.alerts));
     // Every final record and alert was published as an event (the last revision of each).
@@ -181,7 +185,11 @@ fn monitor_fed_from_memory_equals_replay_whatever_the_chunking() {
     for e in &events {
         if let Event::Section { record, .. } = e {
             last.insert(
-                (record.section_id.clone(), record.passage, record.sensor_id.clone()),
+                (
+                    record.section_id.clone(),
+                    record.passage,
+                    record.sensor_id.clone(),
+                ),
                 json(record),
             );
         }
@@ -197,10 +205,20 @@ fn monitor_fed_from_memory_equals_replay_whatever_the_chunking() {
             _ => None,
         })
         .collect();
-    assert_eq!(json(&withdrawn), json(&want.withdrawals.iter().collect::<Vec<_>>()));
+    assert_eq!(
+        json(&withdrawn),
+        json(&want.withdrawals.iter().collect::<Vec<_>>())
+    );
     assert_eq!(withdrawn.len(), 1);
-    assert_eq!((withdrawn[0].section_id.as_str(), withdrawn[0].rail.as_str()), ("S01", "right"));
-    assert!(withdrawn[0].summary.contains("wheel out-of-round, order 6"), "{}", withdrawn[0].summary);
+    assert_eq!(
+        (withdrawn[0].section_id.as_str(), withdrawn[0].rail.as_str()),
+        ("S01", "right")
+    );
+    assert!(
+        withdrawn[0].summary.contains("wheel out-of-round, order 6"),
+        "{}",
+        withdrawn[0].summary
+    );
     assert!(alerts.iter().all(|a| a.alert_id != withdrawn[0].alert_id));
     for r in &records {
         assert_eq!(
@@ -246,6 +264,10 @@ fn monitor_fed_from_memory_equals_replay_whatever_the_chunking() {
                 first_difference(&got[k], v)
             );
         }
-        assert_eq!(unstamped(&alerts), unstamped(&want.alerts), "chunks of {lengths:?}");
+        assert_eq!(
+            unstamped(&alerts),
+            unstamped(&want.alerts),
+            "chunks of {lengths:?}"
+        );
     }
 }

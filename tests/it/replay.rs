@@ -3,8 +3,8 @@
 
 use corrmon::config::{Libraries, Line};
 use corrmon::monitor::SectionRecord;
-use corrmon::replay::{self as pipeline, ReplayOptions};
 use corrmon::record::Recorder;
+use corrmon::replay::{self as pipeline, ReplayOptions};
 use corrmon::sim::{self, SimMessage, Truth};
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -2,8 +2,8 @@
 //! of the FE matrices for the benchmark against scipy (`scipy.io.mmread`): sparse matrices as
 //! `coordinate real general` (1-based indices, every stored entry, both triangles), dense ones
 //! as `array real general` (column-major). Values are written with 17 significant digits, so
-//! they read back bit-exactly. Units are those of the matrix (SI). This module does I/O on
-//! purpose (benchmark export only; the solver itself never writes).
+//! they read back bit-exactly. Units are those of the matrix (SI). Role: sink (file I/O, for
+//! `corrmon modes --export-matrices` and the FE benchmark; the solver in `fe/` never writes).
 
 use faer::sparse::SparseColMat;
 use faer::MatRef;
@@ -46,6 +46,31 @@ pub fn save_dense(path: &std::path::Path, a: MatRef<'_, f64>) -> io::Result<()> 
     let mut f = io::BufWriter::new(std::fs::File::create(path)?);
     write_dense(&mut f, a)?;
     f.flush()
+}
+
+/// Writes K₀, M, C, the friction matrices (free DOFs) and the reduced state matrix of `case`
+/// of a section's model to `dir`.
+pub fn export(
+    solver: &crate::fe::model::SectionSolver,
+    model: &crate::fe::model::Model,
+    dir: &std::path::Path,
+    case: &crate::fe::model::Case,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let wr = |name: &str, a: &SparseColMat<usize, f64>| {
+        save_sparse(&dir.join(name), a).map_err(|e| format!("{name}: {e}"))
+    };
+    wr("K.mtx", &model.k0)?;
+    wr("M.mtx", &model.m)?;
+    wr("C.mtx", &model.c)?;
+    for (i, f) in model.friction.iter().enumerate() {
+        wr(&format!("Kf_wheel{}_axis{}.mtx", i / 3, i % 3), f)?;
+    }
+    let a = solver
+        .projection
+        .state_matrix(&solver.weights(case), case.damping_scale)
+        .map_err(|e| e.to_string())?;
+    save_dense(&dir.join("A.mtx"), a.as_ref()).map_err(|e| format!("A.mtx: {e}"))
 }
 
 #[cfg(test)]
