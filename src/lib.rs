@@ -10,18 +10,33 @@
 
 #![deny(unsafe_code)]
 
+// In reading order (rustfmt keeps the order of groups apart).
 pub mod buffers;
+
 pub mod config;
-pub mod dsp;
-pub mod fe;
-pub mod ingest;
-pub mod judge;
-pub mod modes;
-pub mod monitor;
+
 pub mod msg;
-pub mod record;
-pub mod replay;
+
+pub mod ingest;
+
 pub mod section;
-pub mod sim;
-pub mod simulate;
+
+pub mod dsp;
+
 pub mod spectra;
+
+pub mod judge;
+
+pub mod fe;
+
+pub mod modes;
+
+pub mod monitor;
+
+pub mod record;
+
+pub mod replay;
+
+pub mod sim;
+
+pub mod simulate;

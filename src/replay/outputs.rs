@@ -197,17 +197,17 @@ mod tests {
     #[test]
     fn table_columns_line_up() {
         let rows = vec![
-            vec!["a".to_string(), "1.0".into(), "x".into()],
+            vec!["a".to_string(), "1.0".into(), "X".into()],
             vec![
                 "a-very-long-sensor-id".to_string(),
                 "123.5".into(),
-                "y".into(),
+                "Y".into(),
             ],
         ];
         let t = table(&rows, &[1]);
         let lines: Vec<&str> = t.lines().collect();
         let col = |l: &str, s: &str| l.find(s).unwrap();
-        assert_eq!(col(lines[0], "x"), col(lines[1], "y"));
+        assert_eq!(col(lines[0], "X"), col(lines[1], "Y"));
         // Right-aligned: the numbers end in the same column.
         assert_eq!(col(lines[0], "1.0") + 3, col(lines[1], "123.5") + 5);
     }
