@@ -315,6 +315,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     let (done_tx, done_rx) = mpsc::channel::<Done>();
     let (rec_tx, rec_rx) = mpsc::sync_channel::<Vec<ToRecord>>(16);
     let mut to_record: Vec<ToRecord> = Vec::with_capacity(REC_BATCH);
+    let mut decided: Vec<ToRecord> = Vec::new();
     let recording = recorder.is_some();
     let mut recorder_back = None;
     std::thread::scope(|scope| {
@@ -341,11 +342,11 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         drop(done_tx);
         let mut outstanding = 0usize;
         // Hands out the monitor's jobs, takes the results in, sends the events to the sinks.
-        let turn = |monitor: &mut Monitor,
-                    outstanding: &mut usize,
-                    to_record: &mut Vec<ToRecord>,
-                    outcome: &mut ReplayOutcome,
-                    wait: bool| {
+        let mut turn = |monitor: &mut Monitor,
+                        outstanding: &mut usize,
+                        to_record: &mut Vec<ToRecord>,
+                        outcome: &mut ReplayOutcome,
+                        wait: bool| {
             while let Some(job) = monitor.poll_job() {
                 *outstanding += 1;
                 let _ = job_tx.send(job);
@@ -366,8 +367,11 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         print(&format!("warning: {w}"));
                         outcome.warnings.push(w);
                     }
-                    Event::Spectrum(m) if recording => to_record.push(ToRecord::Spectrum(m)),
-                    Event::Alert(a) if recording => to_record.push(ToRecord::Alert(a)),
+                    // Written after the inputs, in the order decided: where they would fall
+                    // among the inputs depends on when the workers finished, and the file
+                    // must not.
+                    Event::Spectrum(m) if recording => decided.push(ToRecord::Spectrum(m)),
+                    Event::Alert(a) if recording => decided.push(ToRecord::Alert(a)),
                     _ => {}
                 }
             }
@@ -463,6 +467,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                 &counts,
                 monitor.last_receive_ns(),
             );
+            to_record.append(&mut decided);
             to_record.push(ToRecord::Diagnostics(Box::new(diag)));
             let _ = rec_tx.send(std::mem::take(&mut to_record));
         }

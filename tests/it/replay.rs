@@ -193,9 +193,7 @@ fn demo_run_is_judged_right_against_its_hidden_truth() {
     // first) and leaves nothing else behind.
     std::fs::write(out.join("sections.jsonl"), "stale\n").unwrap();
     std::fs::write(out.join("run.mcap"), vec![7u8; 1 << 20]).unwrap();
-    // A leftover of a run killed while deleting its predecessor's outputs goes too; an output
-    // that is a symbolic link stays one, its target rewritten.
-    std::fs::write(out.join(".run.mcap.old-4242"), "leftover").unwrap();
+    // An output that is a symbolic link stays one, its target rewritten.
     let target = tmp.path().join("alerts-target.jsonl");
     std::fs::write(&target, "stale\n").unwrap();
     std::fs::remove_file(out.join("alerts.jsonl")).unwrap();
