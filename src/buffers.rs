@@ -94,7 +94,7 @@ pub struct BufferPool(Arc<Shelves>);
 struct Shelves {
     bytes: Shelf<u8>,
     samples: Shelf<f32>,
-    tracks: Shelf<crate::section::TrackPoint>,
+    tracks: Shelf<crate::dsp::TrackPoint>,
 }
 
 impl BufferPool {
@@ -109,9 +109,8 @@ impl BufferPool {
     pub fn samples(&self) -> &Shelf<f32> {
         &self.0.samples
     }
-    /// Densified chainage tracks (a passage's track: time, chainage and speed; the
-    /// distance-domain stage reads its time and chainage, see `section::TrackPoint::at`).
-    pub fn tracks(&self) -> &Shelf<crate::section::TrackPoint> {
+    /// Densified chainage tracks (a passage's track, as the resampler takes it).
+    pub fn tracks(&self) -> &Shelf<crate::dsp::TrackPoint> {
         &self.0.tracks
     }
 }

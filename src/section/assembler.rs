@@ -7,7 +7,7 @@
 //! times). The chunk side is in `sensors.rs`, the position stream in `positions.rs`, the
 //! silences in `silence.rs`.
 
-use super::passage::{Deferred, Location, Passage, PlannedSegment, SensorInfo, TrackPoint};
+use super::passage::{Deferred, Fix, Location, Passage, PlannedSegment, SensorInfo};
 use super::pool::SamplePool;
 use super::positions::{Positions, TrackSpec};
 use super::runs::{cut_pieces, finite_stretches};
@@ -329,14 +329,14 @@ impl Assembler {
         }
     }
 
-    fn advance_sections(&mut self, p: TrackPoint) {
+    fn advance_sections(&mut self, p: Fix) {
         let ids: Vec<String> = self.sensors.keys().cloned().collect();
         for id in ids {
             self.advance_one(&id, p);
         }
     }
 
-    pub(super) fn advance_one(&mut self, id: &str, p: TrackPoint) {
+    pub(super) fn advance_one(&mut self, id: &str, p: Fix) {
         let info = match self.sensors.get(id) {
             Some(s) if !s.unusable && !s.quiet => s.info.clone(),
             _ => return,

@@ -44,5 +44,5 @@ mod tests;
 mod tests_silence;
 
 pub use assembler::{Assembler, AssemblerOptions};
-pub use passage::{Deferred, Location, Passage, Segment, SensorInfo, TrackPoint};
+pub use passage::{Deferred, Fix, Location, Passage, Segment, SensorInfo};
 pub use pool::SamplePool;

@@ -1,5 +1,5 @@
 //! What the assembler hands out: a [`Passage`] (one sensor's samples and chainage track over
-//! one passage of one section), its [`Segment`]s and [`TrackPoint`]s, the [`SensorInfo`] of
+//! one passage of one section), its [`Segment`]s and track points, the [`SensorInfo`] of
 //! its sensor, and [`Passage::materialise`], which copies the samples out of the received
 //! chunks and densifies the track (on the assembler's thread or, deferred, on the consumer's).
 //!
@@ -61,24 +61,14 @@ impl Segment {
     }
 }
 
-/// A point of the chainage track: time (s), chainage (m), speed (m/s). Both the received
-/// position fixes and a passage's densified track. The distance-domain resampler takes its
-/// time and chainage as a [`crate::dsp::TrackPoint`] ([`TrackPoint::at`]).
+/// A position fix as the assembler keeps it: time (s, relative), chainage (m), speed (m/s).
+/// A passage's densified track is the resampler's [`crate::dsp::TrackPoint`] (time and
+/// chainage).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrackPoint {
+pub struct Fix {
     pub t: f64,
     pub x: f64,
     pub v: f64,
-}
-
-impl TrackPoint {
-    /// Time and chainage, as the resampler takes them.
-    pub fn at(&self) -> crate::dsp::TrackPoint {
-        crate::dsp::TrackPoint {
-            time_s: self.t,
-            chainage_m: self.x,
-        }
-    }
 }
 
 /// One sensor's data over one passage of one section.
@@ -94,7 +84,7 @@ pub struct Passage {
     pub segments: Vec<Segment>,
     /// Chainage track used for the distance domain (sensor chainage for axle-box sensors,
     /// leading-wheelset chainage for rail sensors), increasing in time, densified.
-    pub track: Vec<TrackPoint>,
+    pub track: Vec<crate::dsp::TrackPoint>,
     /// Mean speed over the passage, m/s (distance / duration).
     pub mean_speed_mps: f64,
     /// Log time at which the passage was closed, ns (the decision time of outputs).
@@ -146,9 +136,9 @@ impl Passage {
         if let Some((length, min_span)) = d.span_check {
             // The passage must have covered the section (not a fragment of it).
             let (t_a, t_b) = (self.t_start, self.t_end);
-            let inside = |q: &&TrackPoint| q.t >= t_a && q.t <= t_b;
+            let inside = |q: &&crate::dsp::TrackPoint| q.time_s >= t_a && q.time_s <= t_b;
             let span = match (track.iter().find(inside), track.iter().rfind(inside)) {
-                (Some(a), Some(b)) => (b.x - a.x).abs(),
+                (Some(a), Some(b)) => (b.chainage_m - a.chainage_m).abs(),
                 _ => 0.0,
             };
             if span < min_span {
@@ -157,7 +147,9 @@ impl Passage {
             }
         }
         self.mean_speed_mps = match (track.first(), track.last()) {
-            (Some(a), Some(b)) if b.t > a.t => ((b.x - a.x) / (b.t - a.t)).abs(),
+            (Some(a), Some(b)) if b.time_s > a.time_s => {
+                ((b.chainage_m - a.chainage_m) / (b.time_s - a.time_s)).abs()
+            }
             _ => 0.0,
         };
         self.track = track;

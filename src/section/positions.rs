@@ -5,7 +5,7 @@
 //! Role: state below the assembler. Times in seconds relative to the run's reference time,
 //! chainage in metres, speed in m/s.
 
-use super::passage::TrackPoint;
+use super::passage::Fix;
 use super::AssemblerOptions;
 use crate::buffers::BufferPool;
 use crate::msg::TrackPosition;
@@ -26,7 +26,7 @@ const DIRECTION_REVERSE_M: f64 = 3.0;
 /// from all of them.
 #[derive(Debug)]
 pub(super) struct Positions {
-    pub(super) fixes: Vec<TrackPoint>,
+    pub(super) fixes: Vec<Fix>,
     /// The most recent intervals between fixes (s), for the stream's typical interval.
     dts: VecDeque<f64>,
     /// Added to the stamps after a backwards clock jump, s.
@@ -70,7 +70,7 @@ impl Positions {
         p: &TrackPosition,
         opts: &AssemblerOptions,
         warnings: &mut Vec<String>,
-    ) -> Option<TrackPoint> {
+    ) -> Option<Fix> {
         let log_s = log_time_ns as f64 * 1e-9;
         let mut t = t + self.offset;
         if let Some(last) = self.fixes.last().copied() {
@@ -114,7 +114,7 @@ impl Positions {
             self.dts.push_back(t - last.t);
         }
         self.update_direction(log_s, p.chainage_m, warnings);
-        let point = TrackPoint {
+        let point = Fix {
             t,
             x: p.chainage_m,
             v: p.speed_mps,
@@ -180,7 +180,7 @@ impl Positions {
 #[derive(Debug, Clone)]
 pub(super) struct TrackSpec {
     /// The passage's fixes plus the smoothing margin either side (at least one).
-    pub(super) fixes: Vec<TrackPoint>,
+    pub(super) fixes: Vec<Fix>,
     /// +1 when chainage increases in the direction of travel, -1 otherwise.
     pub(super) dir: f64,
     /// Distance of the sensor behind the leading wheelset, m.
@@ -201,12 +201,12 @@ pub(super) struct TrackSpec {
 /// error) and added back. Where the two disagree by more than 0.5 m (speeds not
 /// trustworthy) the fixes are used directly (cubic Hermite through them).
 pub(super) fn densify_track(
-    fixes: &[TrackPoint],
+    fixes: &[Fix],
     t_a: f64,
     t_b: f64,
     spec: &TrackSpec,
     pool: &BufferPool,
-) -> Vec<TrackPoint> {
+) -> Vec<crate::dsp::TrackPoint> {
     let w = spec.smoothing_s;
     let (dir, offset) = (spec.dir, spec.offset);
     // Dead reckoning along the direction of travel and its residual against the fixes.
@@ -235,9 +235,7 @@ pub(super) fn densify_track(
     let step = spec.step_s;
     // Sized once (growing a multi-megabyte track by doubling cost more than filling it):
     // the points of the fix intervals the loop below keeps, and the last point.
-    let kept = |a: &TrackPoint, b: &TrackPoint| {
-        !(b.t - a.t <= 0.0 || b.t < t_a - step || a.t > t_b + step)
-    };
+    let kept = |a: &Fix, b: &Fix| !(b.t - a.t <= 0.0 || b.t < t_a - step || a.t > t_b + step);
     let capacity = fixes
         .windows(2)
         .filter(|w| kept(&w[0], &w[1]))
@@ -274,10 +272,9 @@ pub(super) fn densify_track(
                 );
                 h00 * a.x + h10 * h * va + h01 * b.x + h11 * h * vb
             };
-            out.push(TrackPoint {
-                t: a.t + tau,
-                x: dir * (x - dir * offset),
-                v: a.v + s * (b.v - a.v),
+            out.push(crate::dsp::TrackPoint {
+                time_s: a.t + tau,
+                chainage_m: dir * (x - dir * offset),
             });
         }
     }
@@ -290,17 +287,16 @@ pub(super) fn densify_track(
         };
         (fixes[i], x)
     };
-    out.push(TrackPoint {
-        t: last.t,
-        x: dir * (last_x - dir * offset),
-        v: last.v,
+    out.push(crate::dsp::TrackPoint {
+        time_s: last.t,
+        chainage_m: dir * (last_x - dir * offset),
     });
     // Enforce strictly increasing chainage (a standing train or noise can violate it).
     let mut last_x: Option<f64> = None;
     out.retain(|p| {
-        let keep = !last_x.is_some_and(|q| p.x <= q);
+        let keep = !last_x.is_some_and(|q| p.chainage_m <= q);
         if keep {
-            last_x = Some(p.x);
+            last_x = Some(p.chainage_m);
         }
         keep
     });

@@ -7,7 +7,7 @@
 //! time.
 
 use super::assembler::{Assembler, Inside, Pending};
-use super::passage::{Location, Passage, SensorInfo, TrackPoint};
+use super::passage::{Fix, Location, Passage, SensorInfo};
 use super::runs::{ChunkSamples, Run};
 use crate::config::Side;
 use crate::msg::AccelChunk;
@@ -253,7 +253,7 @@ impl Assembler {
         if self.pos.direction_known && !self.positions_quiet {
             let fixes = &self.pos.fixes;
             let k0 = fixes.partition_point(|p| p.t <= t0).saturating_sub(1);
-            let fixes: Vec<TrackPoint> = fixes[k0..].to_vec();
+            let fixes: Vec<Fix> = fixes[k0..].to_vec();
             for p in fixes {
                 self.advance_one(key, p);
             }

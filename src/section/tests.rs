@@ -92,7 +92,12 @@ fn axle_box_passages_are_offset_by_the_wheelset_position() {
     assert_eq!(a.segments.len(), 1);
     assert!((a.samples_used() as f64 - 10.0 * 1000.0).abs() <= 2.0);
     // The track is the sensor's chainage: 100 m at entry.
-    let x0 = a.track.iter().find(|p| p.t >= a.t_start).unwrap().x;
+    let x0 = a
+        .track
+        .iter()
+        .find(|p| p.time_s >= a.t_start)
+        .unwrap()
+        .chainage_m;
     assert!((x0 - 100.0).abs() < 0.1, "{x0}");
     let b = &ps[1];
     assert_eq!(b.section_idx, 1);

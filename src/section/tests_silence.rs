@@ -87,7 +87,7 @@ fn fields(
     String,
     [u64; 3],
     &[Segment],
-    &[TrackPoint],
+    &[crate::dsp::TrackPoint],
     u64,
     bool,
     &[String],

@@ -8,8 +8,9 @@ use super::smear::mark_indistinguishable;
 use super::speed::SpeedProfile;
 use super::{AnalysisError, PassageSpectra, RoughnessBand};
 use crate::config::{RoughnessLimitBand, SpectraSettings};
+use crate::dsp::TrackPoint;
 use crate::dsp::{self, Psd, Resampler, WelchOptions, WelchPlanner};
-use crate::section::{Passage, TrackPoint};
+use crate::section::Passage;
 
 /// Reusable analysis state (FFT plans, resampling banks and buffers); one per worker.
 pub struct Analyser {
@@ -317,17 +318,6 @@ fn check(p: &Passage, s: &SpectraSettings) -> Result<(), AnalysisError> {
     Ok(())
 }
 
-/// The passage's track over [t_a, t_b] as the resampler takes it.
-fn resample_track(track: &[TrackPoint], t_a: f64, t_b: f64) -> Vec<dsp::TrackPoint> {
-    track_over(track, t_a, t_b)
-        .iter()
-        .map(|q| dsp::TrackPoint {
-            time_s: q.t,
-            chainage_m: q.x,
-        })
-        .collect()
-}
-
 /// Each segment of `p` resampled on the chainage grid of step `dx` (m); segments too short
 /// for it, or without track, are left out.
 fn resample_segments(
@@ -338,11 +328,11 @@ fn resample_segments(
     let ropts = resample_options(dx);
     let mut resampled = Vec::new();
     for g in &p.segments {
-        let pts = resample_track(&p.track, g.t0, g.t_end());
+        let pts = track_over(&p.track, g.t0, g.t_end());
         if pts.len() < 2 {
             continue;
         }
-        match resampler.resample(&g.samples, g.t0, g.sample_rate_hz, &pts, &ropts) {
+        match resampler.resample(&g.samples, g.t0, g.sample_rate_hz, pts, &ropts) {
             Ok(r) => resampled.push(r.values),
             Err(dsp::DspError::TooShort { .. }) | Err(dsp::DspError::NoOverlap { .. }) => continue,
             Err(e) => return Err(e.into()),
@@ -356,7 +346,11 @@ fn resample_segments(
 pub(super) fn co_sampled(a: &Passage, b: &Passage) -> bool {
     let same_points = |t0: f64, t1: f64| {
         let (ta, tb) = (track_over(&a.track, t0, t1), track_over(&b.track, t0, t1));
-        ta.len() == tb.len() && ta.iter().zip(tb).all(|(p, q)| p.t == q.t && p.x == q.x)
+        ta.len() == tb.len()
+            && ta
+                .iter()
+                .zip(tb)
+                .all(|(p, q)| p.time_s == q.time_s && p.chainage_m == q.chainage_m)
     };
     a.segments.len() == b.segments.len()
         && a.segments.iter().zip(&b.segments).all(|(g, h)| {
@@ -378,12 +372,12 @@ fn resample_together(
     let mut per: Vec<Vec<Vec<f32>>> = members.iter().map(|_| Vec::new()).collect();
     let first = members[0];
     for (k, g) in first.segments.iter().enumerate() {
-        let pts = resample_track(&first.track, g.t0, g.t_end());
+        let pts = track_over(&first.track, g.t0, g.t_end());
         if pts.len() < 2 {
             continue;
         }
         let signals: Vec<&[f32]> = members.iter().map(|p| &p.segments[k].samples[..]).collect();
-        match resampler.resample_many(&signals, g.t0, g.sample_rate_hz, &pts, &ropts) {
+        match resampler.resample_many(&signals, g.t0, g.sample_rate_hz, pts, &ropts) {
             Ok(out) => {
                 for (v, d) in per.iter_mut().zip(out) {
                     v.push(d.values);
@@ -461,8 +455,8 @@ impl Averager {
 
 /// The track points spanning [t_a, t_b] (one point of margin either side).
 pub(super) fn track_over(track: &[TrackPoint], t_a: f64, t_b: f64) -> &[TrackPoint] {
-    let lo = track.partition_point(|p| p.t < t_a).saturating_sub(1);
-    let hi = (track.partition_point(|p| p.t <= t_b) + 1).min(track.len());
+    let lo = track.partition_point(|p| p.time_s < t_a).saturating_sub(1);
+    let hi = (track.partition_point(|p| p.time_s <= t_b) + 1).min(track.len());
     if lo >= hi {
         &[]
     } else {

@@ -1,7 +1,7 @@
 //! The speed profile of a passage, for telling a speed-smeared wavelength-fixed component from
 //! a frequency-fixed line.
 
-use crate::section::TrackPoint;
+use crate::dsp::TrackPoint;
 
 /// Speed profile of a passage, for telling a speed-smeared wavelength-fixed component from a
 /// frequency-fixed line.
@@ -15,8 +15,8 @@ impl SpeedProfile {
     pub fn from_track(track: &[TrackPoint]) -> SpeedProfile {
         let mut v: Vec<f64> = track
             .windows(2)
-            .filter(|w| w[1].t > w[0].t)
-            .map(|w| (w[1].x - w[0].x) / (w[1].t - w[0].t))
+            .filter(|w| w[1].time_s > w[0].time_s)
+            .map(|w| (w[1].chainage_m - w[0].chainage_m) / (w[1].time_s - w[0].time_s))
             .collect();
         v.sort_by(f64::total_cmp);
         SpeedProfile { sorted: v }

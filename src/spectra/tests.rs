@@ -5,8 +5,9 @@ use super::analyser::co_sampled;
 use super::peaks::psd_db_at;
 use super::*;
 use crate::config::{Libraries, Side};
+use crate::dsp::TrackPoint;
+use crate::section::Passage;
 use crate::section::{Location, Segment, SensorInfo};
-use crate::section::{Passage, TrackPoint};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
@@ -58,9 +59,8 @@ fn passage_with(
         .map(|k| {
             let t = k as f64 / 100.0;
             TrackPoint {
-                t,
-                x: v0 * t + 0.5 * accel * t * t,
-                v: v0 + accel * t,
+                time_s: t,
+                chainage_m: v0 * t + 0.5 * accel * t * t,
             }
         })
         .collect();
@@ -203,9 +203,8 @@ fn wayside_passage(lambda: f64, v: f64, offsets: &[f64]) -> Passage {
         .map(|k| {
             let t = k as f64 / 100.0;
             TrackPoint {
-                t,
-                x: x0 + v * t,
-                v,
+                time_s: t,
+                chainage_m: x0 + v * t,
             }
         })
         .collect();
