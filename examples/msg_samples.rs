@@ -80,7 +80,7 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 fn unhex(s: &str) -> anyhow::Result<Vec<u8>> {
-    anyhow::ensure!(s.len() % 2 == 0, "odd hex length {}", s.len());
+    anyhow::ensure!(s.len().is_multiple_of(2), "odd hex length {}", s.len());
     (0..s.len())
         .step_by(2)
         .map(|i| {

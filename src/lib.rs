@@ -33,9 +33,13 @@ pub mod modes;
 
 pub mod monitor;
 
+pub mod workers;
+
 pub mod record;
 
 pub mod replay;
+
+pub mod node;
 
 pub mod sim;
 

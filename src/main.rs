@@ -156,6 +156,51 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Mesh::Default)]
         mesh: Mesh,
     },
+    /// Live ROS 2 node: subscribe, judge, publish alerts and diagnostics, record.
+    Run {
+        /// ROS 2 parameters file (`corrmon: ros__parameters:`); default config/params.yaml.
+        #[arg(long, default_value = "config/params.yaml")]
+        params: PathBuf,
+        /// Line description (overrides the parameter `line`).
+        #[arg(long)]
+        line: Option<PathBuf>,
+        /// Record inputs and outputs into a new rosbag2 directory under DIR (overrides
+        /// `record.dir`).
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Output directory (overrides `output_dir`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Stop after this many seconds without input once input has arrived (tests, batch
+        /// use of a played bag); default: run until SIGINT / SIGTERM.
+        #[arg(long)]
+        exit_after_idle: Option<f64>,
+        /// FE mesh of the mode tables: `default` or `coarse`.
+        #[arg(long, value_enum, default_value_t = Mesh::Default)]
+        mesh: Mesh,
+    },
+    /// Publish a bag's input messages on DDS with their original timing.
+    Play {
+        bag: PathBuf,
+        /// Speed factor (2 = twice as fast).
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+        /// Start again at the end (until SIGINT / SIGTERM).
+        #[arg(long = "loop")]
+        repeat: bool,
+        /// Topics to publish (default: both input topics).
+        #[arg(long, num_args = 1..)]
+        topics: Vec<String>,
+        /// Accelerometer topic of the bag.
+        #[arg(long, default_value = "/corrmon/accel")]
+        accel_topic: String,
+        /// Position topic of the bag.
+        #[arg(long, default_value = "/corrmon/position")]
+        position_topic: String,
+        /// Wait for this many matched subscriptions on each published topic first (0: none).
+        #[arg(long, default_value_t = 1)]
+        wait_for_subscribers: usize,
+    },
     /// Write a physically based synthetic run (MCAP) with known truth (BAG.truth.json).
     Simulate {
         #[arg(long)]
@@ -327,6 +372,117 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
+        Command::Run {
+            params,
+            line,
+            record,
+            out,
+            exit_after_idle,
+            mesh,
+        } => {
+            let libs = match load_libs(cli.config.as_deref()) {
+                Ok(l) => l,
+                Err(code) => return code,
+            };
+            let mut p = match corrmon::node::params::NodeParams::load(&params) {
+                Ok(p) => p,
+                Err(e) => {
+                    eprintln!("corrmon: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            if let Some(l) = line {
+                p.line = l.display().to_string();
+            }
+            if let Some(r) = record {
+                p.record.dir = r.display().to_string();
+            }
+            if let Some(o) = out {
+                p.output_dir = o.display().to_string();
+            }
+            init_logging(&p.log_level);
+            let modes = (p.modes == corrmon::node::params::ModesParam::Auto).then(|| {
+                let mut m = corrmon::modes::ModesOptions::new(&libs);
+                if !p.mode_cache.is_empty() {
+                    m.cache_dir = Some(PathBuf::from(&p.mode_cache));
+                }
+                m.model = mesh.model();
+                m
+            });
+            let opts = corrmon::node::RunOptions {
+                params: p,
+                libs,
+                modes,
+                exit_after_idle: exit_after_idle.map(std::time::Duration::from_secs_f64),
+            };
+            match corrmon::node::run(opts) {
+                Ok(s) => {
+                    eprintln!(
+                        "corrmon: {} messages, {} section records, {} alerts standing, {} withdrawn{}",
+                        s.messages,
+                        s.section_records,
+                        s.alerts,
+                        s.withdrawals,
+                        s.recording
+                            .map(|r| format!(", recorded in {}", r.display()))
+                            .unwrap_or_default()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("corrmon: {e}");
+                    ExitCode::from(if e.is_config() { 2 } else { 1 })
+                }
+            }
+        }
+        Command::Play {
+            bag,
+            rate,
+            repeat,
+            topics,
+            accel_topic,
+            position_topic,
+            wait_for_subscribers,
+        } => {
+            init_logging("info");
+            let opts = corrmon::node::play::PlayOptions {
+                publish_accel: topics.is_empty() || topics.contains(&accel_topic),
+                publish_position: topics.is_empty() || topics.contains(&position_topic),
+                bag,
+                rate,
+                repeat,
+                topics: Topics {
+                    accel: accel_topic,
+                    position: position_topic,
+                },
+                wait_for_subscribers,
+                depth: 1000,
+            };
+            if let Some(t) = topics
+                .iter()
+                .find(|t| **t != opts.topics.accel && **t != opts.topics.position)
+            {
+                eprintln!(
+                    "corrmon: --topics {t}: not an input topic of the bag (expected {} or {})",
+                    opts.topics.accel, opts.topics.position
+                );
+                return ExitCode::from(2);
+            }
+            match corrmon::node::play::play(&opts) {
+                Ok(o) => {
+                    eprintln!("corrmon play: {} messages published", o.published);
+                    if o.input_errors.is_empty() {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::from(3)
+                    }
+                }
+                Err(e) => {
+                    eprintln!("corrmon: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Simulate {
             line,
             scenario,
@@ -345,6 +501,26 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// Logging to stderr: corrmon's own lines at `level` (a `log` level, or a whole env_logger
+/// filter when it names targets), the DDS libraries' at warn; `RUST_LOG` replaces it all.
+/// Silenced: RustDDS's warning per datagram over 1 500 bytes, and ros2-client's error line
+/// each time a matched count is asked for before the first match (it answers 0, rightly).
+fn init_logging(level: &str) {
+    let spec = std::env::var("RUST_LOG").unwrap_or_else(|_| {
+        if level.contains('=') {
+            level.to_string()
+        } else {
+            format!("warn,corrmon={level}")
+        }
+    });
+    env_logger::Builder::new()
+        .parse_filters(&format!(
+            "{spec},rustdds::network::udp_sender=error,ros2_client::node=off"
+        ))
+        .format_timestamp_millis()
+        .init();
 }
 
 /// clap's multi-line usage error as one line: the message with its continuation lines, then

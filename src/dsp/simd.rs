@@ -86,7 +86,7 @@ impl BankRows {
     /// `BANK_PHASES` + 1 rows of `len` taps.
     pub(in crate::dsp) fn new(left: usize, len: usize, rows: Vec<f32>) -> BankRows {
         assert!(
-            len % 8 == 0 && rows.len() == (BANK_PHASES + 1) * len,
+            len.is_multiple_of(8) && rows.len() == (BANK_PHASES + 1) * len,
             "bank rows: {} weights in rows of {len}",
             rows.len()
         );
@@ -189,7 +189,7 @@ impl Isa for Avx2Fma {
     fn lerp_dot(self, a: &[f32], b: &[f32], x: &[f32], f: f32) -> f32 {
         use std::arch::x86_64::*;
         let n = a.len();
-        assert!(n % 8 == 0 && b.len() == n && x.len() == n);
+        assert!(n.is_multiple_of(8) && b.len() == n && x.len() == n);
         // SAFETY: the processor has AVX2 and FMA (`self` exists only then); every load reads
         // 8 floats at i < n with n a multiple of 8 and all three slices of length n (asserted
         // above).

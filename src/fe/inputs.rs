@@ -309,10 +309,10 @@ impl TrackInputs {
 
     pub(crate) fn checked(&self, opts: &TrackMeshOptions) -> Result<CheckedTrack, FeError> {
         let b = |name, value, allowed| Err(bad(TRACK, name, value, allowed));
-        if opts.bays < 4 || opts.bays % 2 != 0 {
+        if opts.bays < 4 || !opts.bays.is_multiple_of(2) {
             return b("bays", opts.bays as f64, "even, >= 4");
         }
-        if opts.elements_per_bay < 2 || opts.elements_per_bay % 2 != 0 {
+        if opts.elements_per_bay < 2 || !opts.elements_per_bay.is_multiple_of(2) {
             return b(
                 "elements_per_bay",
                 opts.elements_per_bay as f64,
@@ -631,7 +631,7 @@ impl VehicleInputs {
         const PLACE: &str = "wheelset";
         let b = |name, value, allowed| Err(bad(PLACE, name, value, allowed));
         let n = opts.circumferential;
-        if n % 8 != 0 || !(16..=96).contains(&n) {
+        if !n.is_multiple_of(8) || !(16..=96).contains(&n) {
             return b("circumferential", n as f64, "a multiple of 8 in 16..=96");
         }
         let r0 = self.wheel_radius_m;

@@ -17,11 +17,11 @@ use crate::config::{ConfigError, Libraries, Line};
 use crate::ingest::{self, Frame, IngestError, Topics};
 use crate::judge::signatures::Signature;
 use crate::monitor::{
-    Done, Event, Input, Job, Monitor, MonitorOptions, MonitorSetup, RunCounts, SectionRecord,
+    Event, Input, Monitor, MonitorOptions, MonitorSetup, RunCounts, SectionRecord,
 };
 use crate::msg::{AccelChunk, CorrugationAlert, DiagnosticArray, SectionSpectrum, TrackPosition};
 use crate::record::Recorder;
-use crate::spectra::Analyser;
+use crate::workers::Workers;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
@@ -306,13 +306,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     });
     let mut outcome = ReplayOutcome::default();
     let mut rec_error: Option<String> = None;
-    let n_workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .clamp(1, 4);
-    let (job_tx, job_rx) = mpsc::channel::<Job>();
-    let job_rx = std::sync::Mutex::new(job_rx);
-    let (done_tx, done_rx) = mpsc::channel::<Done>();
+    let mut workers = Workers::start(&libs.analysis.spectra);
     let (rec_tx, rec_rx) = mpsc::sync_channel::<Vec<ToRecord>>(16);
     let mut to_record: Vec<ToRecord> = Vec::with_capacity(REC_BATCH);
     let mut decided: Vec<ToRecord> = Vec::new();
@@ -323,44 +317,13 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             let pool = pool.clone();
             scope.spawn(move || record_thread(rec, rec_rx, pool))
         });
-        for _ in 0..n_workers {
-            let (job_rx, done_tx) = (&job_rx, done_tx.clone());
-            let settings = &libs.analysis.spectra;
-            scope.spawn(move || {
-                let mut analyser = Analyser::new();
-                // While the reader gets to the end of the first section.
-                analyser.prepare(settings);
-                loop {
-                    let next = job_rx.lock().map(|rx| rx.recv());
-                    let Ok(Ok(job)) = next else { break };
-                    if done_tx.send(job.run(&mut analyser)).is_err() {
-                        break;
-                    }
-                }
-            });
-        }
-        drop(done_tx);
-        let mut outstanding = 0usize;
         // Hands out the monitor's jobs, takes the results in, sends the events to the sinks.
         let mut turn = |monitor: &mut Monitor,
-                        outstanding: &mut usize,
+                        workers: &mut Workers,
                         to_record: &mut Vec<ToRecord>,
                         outcome: &mut ReplayOutcome,
                         wait: bool| {
-            while let Some(job) = monitor.poll_job() {
-                *outstanding += 1;
-                let _ = job_tx.send(job);
-            }
-            loop {
-                let done = if wait && *outstanding > 0 {
-                    done_rx.recv().ok()
-                } else {
-                    done_rx.try_recv().ok()
-                };
-                let Some(done) = done else { break };
-                *outstanding -= 1;
-                monitor.complete(done);
-            }
+            workers.turn(monitor, wait);
             while let Some(ev) = monitor.poll_event() {
                 match ev {
                     Event::Warning(w) => {
@@ -418,7 +381,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
             }
             turn(
                 &mut monitor,
-                &mut outstanding,
+                &mut workers,
                 &mut to_record,
                 &mut outcome,
                 false,
@@ -441,7 +404,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         while !monitor.is_idle() {
             turn(
                 &mut monitor,
-                &mut outstanding,
+                &mut workers,
                 &mut to_record,
                 &mut outcome,
                 true,
@@ -449,12 +412,11 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         }
         turn(
             &mut monitor,
-            &mut outstanding,
+            &mut workers,
             &mut to_record,
             &mut outcome,
             false,
         );
-        drop(job_tx);
         if recording {
             let counts = RunCounts {
                 messages_read: outcome.messages_read,

@@ -424,7 +424,13 @@ impl Assembler {
 
     /// True when coordinate `xs` is within the edge slack of the section's entry boundary
     /// (`entry`) or exit boundary in the direction of travel. Rail sensors: never.
-    fn near_edge(&self, info: &SensorInfo, section_idx: usize, xs: f64, entry: bool) -> bool {
+    pub(super) fn near_edge(
+        &self,
+        info: &SensorInfo,
+        section_idx: usize,
+        xs: f64,
+        entry: bool,
+    ) -> bool {
         if info.location == Location::Rail {
             return false;
         }

@@ -12,7 +12,8 @@
 //! several seconds, fixes at 0.5 Hz).
 //!
 //! - No position fix for `silence_s`: every open passage is closed as `finish` closes it
-//!   (up to the last fix, incomplete: "position fixes stopped at log time …"), the pending
+//!   (up to the last fix; complete if its sensor had entered cleanly and was at the section's
+//!   exit edge then, else incomplete: "position fixes stopped at log time …"), the pending
 //!   ones are built with the samples received so far; the next fix places every sensor
 //!   afresh (a passage it is then inside of did not enter cleanly).
 //! - One sensor without a chunk for `silence_s` while it has a passage open or pending (a
@@ -82,7 +83,19 @@ impl Assembler {
         let log_s = Self::log_s(last_ns);
         let why = format!("position fixes stopped at log time {log_s:.3} s");
         let mut n = 0;
-        for s in self.sensors.values_mut() {
+        // As `finish` closes them: a passage whose sensor was at the section's exit edge at
+        // the last fix is complete (the data stopped where the section ends).
+        let at_exit: Vec<bool> = self
+            .sensors
+            .values()
+            .map(|s| match (&s.inside, s.last_x) {
+                (Some(i), Some((_, xs))) => {
+                    i.entered_cleanly && self.near_edge(&s.info, i.section_idx, xs, false)
+                }
+                _ => false,
+            })
+            .collect();
+        for (s, clean) in self.sensors.values_mut().zip(at_exit) {
             if let Some(i) = s.inside.take() {
                 let t_exit = t_last.unwrap_or(i.t_entry).max(i.t_entry);
                 s.pending.push(Pending {
@@ -90,9 +103,9 @@ impl Assembler {
                     passage_idx: i.passage_idx,
                     t_entry: i.t_entry,
                     t_exit,
-                    clean: false,
+                    clean,
                     deadline: f64::NEG_INFINITY,
-                    closed_by: Some(why.clone()),
+                    closed_by: (!clean).then(|| why.clone()),
                     decided_ns: Some(decided_ns),
                 });
             }

@@ -691,7 +691,7 @@ impl Scenario {
             if !(x.sample_rate_hz > 0.0
                 && (ratio - n).abs() < 1e-9
                 && n >= 1.0
-                && self.chunk_len % (n as usize) == 0)
+                && self.chunk_len.is_multiple_of(n as usize))
             {
                 return e(
                     &k("sample_rate_hz"),

@@ -188,7 +188,7 @@ pub fn slice_modes(
         // Every third refinement of a boundary bisects (in ω): regula falsi alone converges
         // one-sidedly on a step of the count (a cluster of modes).
         tries += 1;
-        let t = if tries % 3 == 0 {
+        let t = if tries.is_multiple_of(3) {
             0.5
         } else {
             ((target - nl as f64) / (nr - nl) as f64).clamp(0.05, 0.95)
