@@ -5,6 +5,7 @@
 corrmon:
   ros__parameters:
     namespace: "/"                 # node namespace, e.g. /train1
+    dds_interface: ""              # IPv4 address of the interface DDS uses ("" = all); domain: $ROS_DOMAIN_ID
     line: bags/demo_line.yaml      # line description (contract §4); `--line` overrides
     output_dir: out/live           # sections.jsonl, alerts.jsonl, modes.json (appended as it goes)
     topics:

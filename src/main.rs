@@ -200,6 +200,9 @@ enum Command {
         /// Wait for this many matched subscriptions on each published topic first (0: none).
         #[arg(long, default_value_t = 1)]
         wait_for_subscribers: usize,
+        /// IPv4 address of the network interface DDS uses (default: every interface).
+        #[arg(long)]
+        interface: Option<std::net::Ipv4Addr>,
     },
     /// Write a physically based synthetic run (MCAP) with known truth (BAG.truth.json).
     Simulate {
@@ -443,6 +446,7 @@ fn main() -> ExitCode {
             accel_topic,
             position_topic,
             wait_for_subscribers,
+            interface,
         } => {
             init_logging("info");
             let opts = corrmon::node::play::PlayOptions {
@@ -457,6 +461,7 @@ fn main() -> ExitCode {
                 },
                 wait_for_subscribers,
                 depth: 1000,
+                interface,
             };
             if let Some(t) = topics
                 .iter()

@@ -63,11 +63,23 @@ pub fn domain_id() -> Result<u16, DdsError> {
     }
 }
 
-/// A ROS 2 context on the domain of [`domain_id`].
-pub fn context() -> Result<Context, DdsError> {
+/// A ROS 2 context on the domain of [`domain_id`]; with `interface` (an IPv4 address of this
+/// machine, e.g. the train network's), DDS joins multicast, sends and advertises locators
+/// only on that interface (RustDDS's `with_only_networks`; unicast sockets still bind to all
+/// addresses).
+pub fn context(interface: Option<std::net::Ipv4Addr>) -> Result<Context, DdsError> {
     let domain = domain_id()?;
-    Context::with_options(ContextOptions::new().domain_id(domain))
-        .map_err(|e| dds_err(format!("cannot join DDS domain {domain}"), e))
+    let err = |e: &dyn std::fmt::Display| dds_err(format!("cannot join DDS domain {domain}"), e);
+    match interface {
+        None => Context::with_options(ContextOptions::new().domain_id(domain)).map_err(|e| err(&e)),
+        Some(ip) => {
+            let dp = ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain)
+                .with_only_networks([ip])
+                .build()
+                .map_err(|e| err(&e))?;
+            Context::from_domain_participant(dp).map_err(|e| err(&e))
+        }
+    }
 }
 
 /// Makes node `name` in `namespace` with its parameters declared (served by the parameter

@@ -245,7 +245,7 @@ async fn dds_main(
     mut out_rx: tokio::sync::mpsc::UnboundedReceiver<Out>,
 ) -> Result<(), NodeError> {
     let p = &opts.params;
-    let ctx = dds::context()?;
+    let ctx = dds::context(p.interface())?;
     let mut node = dds::node(
         &ctx,
         &p.namespace,

@@ -112,6 +112,8 @@ impl Default for RecordParams {
 pub struct NodeParams {
     /// Node namespace ("/" or "/name").
     pub namespace: String,
+    /// IPv4 address of the network interface DDS uses ("": every interface).
+    pub dds_interface: String,
     /// Line description (contract §4); relative paths are relative to the working directory.
     pub line: String,
     /// Where `sections.jsonl`, `alerts.jsonl` and `modes.json` are written.
@@ -134,6 +136,7 @@ impl Default for NodeParams {
     fn default() -> Self {
         NodeParams {
             namespace: "/".into(),
+            dds_interface: String::new(),
             line: String::new(),
             output_dir: "out/live".into(),
             topics: TopicParams::default(),
@@ -235,6 +238,14 @@ impl NodeParams {
                 self.namespace
             ));
         }
+        if !self.dds_interface.is_empty()
+            && self.dds_interface.parse::<std::net::Ipv4Addr>().is_err()
+        {
+            return Err(format!(
+                "dds_interface = {:?}: expected an IPv4 address of this machine, or \"\" for every interface",
+                self.dds_interface
+            ));
+        }
         let positive = [
             ("silence_timeout_s", self.silence_timeout_s),
             ("diagnostics_period_s", self.diagnostics_period_s),
@@ -269,6 +280,7 @@ impl NodeParams {
         #[derive(serde::Serialize)]
         struct Mirror<'a> {
             namespace: &'a str,
+            dds_interface: &'a str,
             line: &'a str,
             output_dir: &'a str,
             topics: &'a TopicParams,
@@ -288,6 +300,7 @@ impl NodeParams {
         }
         let m = Mirror {
             namespace: &self.namespace,
+            dds_interface: &self.dds_interface,
             line: &self.line,
             output_dir: &self.output_dir,
             topics: &self.topics,
@@ -316,9 +329,14 @@ impl NodeParams {
         out
     }
 
-    /// The line file, the output directory and the recording directory as paths.
+    /// The line file as a path.
     pub fn line_path(&self) -> PathBuf {
         PathBuf::from(&self.line)
+    }
+
+    /// The interface address DDS is bound to, if one is set (validated by `parse`).
+    pub fn interface(&self) -> Option<std::net::Ipv4Addr> {
+        self.dds_interface.parse().ok()
     }
 }
 
@@ -408,6 +426,10 @@ mod tests {
                 "topics.accel = \"corrmon/accel\": expected an absolute topic name",
             ),
             (
+                "corrmon:\n  ros__parameters:\n    dds_interface: eth0\n",
+                "dds_interface = \"eth0\": expected an IPv4 address",
+            ),
+            (
                 "corrmon:\n  ros__parameters:\n    silence_timeout_s: 0\n",
                 "silence_timeout_s = 0: expected a positive number of seconds",
             ),
@@ -446,6 +468,6 @@ mod tests {
         assert_eq!(get("record.max_size_mb"), Some(ParamValue::Double(1024.0)));
         assert_eq!(get("line"), Some(ParamValue::String("l.yaml".into())));
         assert!(f.windows(2).all(|w| w[0].0 < w[1].0), "sorted, unique");
-        assert_eq!(f.len(), 20, "{f:?}");
+        assert_eq!(f.len(), 21, "{f:?}");
     }
 }

@@ -31,6 +31,8 @@ pub struct PlayOptions {
     pub wait_for_subscribers: usize,
     /// History depth of the publishers.
     pub depth: usize,
+    /// IPv4 address of the interface DDS uses (None: every interface).
+    pub interface: Option<std::net::Ipv4Addr>,
 }
 
 /// What a play did.
@@ -63,7 +65,7 @@ async fn play_async(
     opts: &PlayOptions,
     mut reader: ingest::BagReader,
 ) -> Result<PlayOutcome, NodeError> {
-    let ctx = dds::context()?;
+    let ctx = dds::context(opts.interface)?;
     let mut node = dds::node(&ctx, "/", "corrmon_play", &[])?;
     let spin_task = tokio::spawn(
         node.spinner()
