@@ -9,11 +9,16 @@
 //! epoch; chunks with CRCs, uncompressed in a replay's run.mcap and zstd in simulated bags
 //! ([`RUN_COMPRESSION`], [`SIM_COMPRESSION`]); and, at [`Recorder::finish`], rosbag2's `rosbag2`
 //! Metadata record whose `serialized_metadata` is the bag's `metadata.yaml` content (version 9).
+//! [`rotate`] splits a long recording into such files inside a rosbag2 bag directory.
+
+pub mod rotate;
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 use serde::Serialize;
 
@@ -48,6 +53,13 @@ pub enum RecordError {
     },
     #[error("{path}: topic {topic}: QoS must be set before the first message on the topic")]
     QosTooLate { path: PathBuf, topic: String },
+    #[error("{path}: cannot create the bag directory: {reason}")]
+    Directory { path: PathBuf, reason: String },
+    #[error("{path}: cannot write the bag metadata: {source}")]
+    Metadata {
+        path: PathBuf,
+        source: std::io::Error,
+    },
 }
 
 pub type Result<T> = std::result::Result<T, RecordError>;
@@ -154,10 +166,41 @@ struct ChannelInfo {
     count: u64,
 }
 
+/// The recording's file behind its write buffer, counting the bytes the MCAP writer has produced
+/// (the file's length once the buffer is flushed), so that a caller can split by size without a
+/// system call per message.
+struct CountingFile {
+    inner: BufWriter<File>,
+    pos: u64,
+    /// The furthest position written, shared with the [`Recorder`] (the MCAP writer owns this).
+    len: Arc<AtomicU64>,
+}
+
+impl Write for CountingFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.pos += n as u64;
+        self.len.fetch_max(self.pos, Ordering::Relaxed);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl Seek for CountingFile {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.pos = self.inner.seek(pos)?;
+        Ok(self.pos)
+    }
+}
+
 /// Writes one MCAP file; see the module docs for the layout.
 pub struct Recorder {
     path: PathBuf,
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<CountingFile>,
+    bytes_written: Arc<AtomicU64>,
     schemas: HashMap<String, u16>,
     channels: HashMap<String, ChannelInfo>,
     /// Topics in registration order, for the metadata record.
@@ -187,8 +230,14 @@ impl Recorder {
             // Compress on the writer's own thread: zstd's worker pool only added buffer copies.
             .compression_threads(0)
             .chunk_size(Some(CHUNK_SIZE));
+        let bytes_written = Arc::new(AtomicU64::new(0));
+        let counting = CountingFile {
+            inner: BufWriter::with_capacity(1 << 20, file),
+            pos: 0,
+            len: bytes_written.clone(),
+        };
         let writer = options
-            .create(BufWriter::with_capacity(1 << 20, file))
+            .create(counting)
             .map_err(|source| RecordError::Mcap {
                 path: path.to_path_buf(),
                 topic: String::new(),
@@ -197,6 +246,7 @@ impl Recorder {
         Ok(Recorder {
             path: path.to_path_buf(),
             writer,
+            bytes_written,
             schemas: HashMap::new(),
             channels: HashMap::new(),
             topic_order: Vec::new(),
@@ -209,6 +259,29 @@ impl Recorder {
     /// The file being written.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Bytes of MCAP written so far, the open chunk's included (for compressed chunks, what the
+    /// compressor has emitted): the file's size once [`Recorder::flush`] has run, before the
+    /// summary that [`Recorder::finish`] appends.
+    pub fn bytes_written(&self) -> u64 {
+        self.bytes_written.load(Ordering::Relaxed)
+    }
+
+    /// Messages written so far.
+    pub fn message_count(&self) -> u64 {
+        self.message_count
+    }
+
+    /// Closes the open chunk (with its message indexes) and hands everything written to the
+    /// operating system (no fsync): a process killed afterwards leaves a file that a recovering
+    /// reader reads up to here. The next message opens a new chunk.
+    pub fn flush(&mut self) -> Result<()> {
+        self.writer.flush().map_err(|source| RecordError::Mcap {
+            path: self.path.clone(),
+            topic: String::new(),
+            source,
+        })
     }
 
     /// Sets the offered QoS recorded for `topic` (default: [`QosProfile::default`]). Must come
@@ -264,8 +337,13 @@ impl Recorder {
     }
 
     /// Writes the `rosbag2` metadata record, the summary section and the footer; flushes.
-    pub fn finish(mut self) -> Result<()> {
+    pub fn finish(self) -> Result<()> {
         let serialized = self.serialized_metadata();
+        self.finish_with_metadata(serialized)
+    }
+
+    /// [`Recorder::finish`] with the given `serialized_metadata` (a split bag's: every file).
+    fn finish_with_metadata(mut self, serialized: String) -> Result<()> {
         let metadata = mcap::records::Metadata {
             name: "rosbag2".into(),
             metadata: BTreeMap::from([("serialized_metadata".to_string(), serialized)]),
@@ -293,6 +371,15 @@ impl Recorder {
             });
         }
         Ok(info.id)
+    }
+
+    /// Registers `topic` before its first message here (a split bag's next file lists every topic
+    /// known so far, as rosbag2's does).
+    fn add_topic(&mut self, topic: &str, type_name: &str, schema_text: &str) -> Result<()> {
+        match self.channels.get(topic) {
+            Some(info) => self.check_type(topic, info, type_name).map(|_| ()),
+            None => self.register(topic, type_name, schema_text).map(|_| ()),
+        }
     }
 
     fn register(&mut self, topic: &str, type_name: &str, schema_text: &str) -> Result<u16> {
