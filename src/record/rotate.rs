@@ -124,7 +124,9 @@ impl RotatingRecorder {
             .ok_or_else(|| dir_err("has no name to derive the file names from".into()))?;
         let name = format!("{stem}_0.mcap");
         let path = dir.join(&name);
-        let recorder = Recorder::create(&path, RUN_COMPRESSION)?;
+        let mut recorder = Recorder::create(&path, RUN_COMPRESSION)?;
+        // On disk at once, so that a file metadata.yaml lists is never empty.
+        recorder.flush()?;
         let rec = RotatingRecorder {
             opts,
             stem,
@@ -300,6 +302,8 @@ impl RotatingRecorder {
             next.set_qos(&t.name, t.qos)?;
             next.add_topic(&t.name, &t.type_name, &t.schema_text)?;
         }
+        // On disk before metadata.yaml lists it: header, schemas and channels in a first chunk.
+        next.flush()?;
         let closed = std::mem::replace(&mut self.recorder, next);
         let next_stats = FileStats {
             name,

@@ -18,3 +18,6 @@ mod fe;
 mod fe_model;
 // tidy: architecture invariants read off src/ (pure fe/ and dsp/, unsafe, length, docs, exit)
 mod tidy;
+// record_rotate: a rotating recording's bag directory read back file by file with the mcap crate;
+// copies taken while it is open (a kill -9) read with corrmon::ingest.
+mod record_rotate;
