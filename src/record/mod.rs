@@ -194,13 +194,24 @@ impl Seek for CountingFile {
         self.pos = self.inner.seek(pos)?;
         Ok(self.pos)
     }
+
+    /// The position without a seek: `BufWriter`'s seek writes its buffer out, and the MCAP
+    /// writer asks for the position at every chunk it opens.
+    fn stream_position(&mut self) -> std::io::Result<u64> {
+        Ok(self.pos)
+    }
 }
 
 /// Writes one MCAP file; see the module docs for the layout.
 pub struct Recorder {
     path: PathBuf,
     writer: mcap::Writer<CountingFile>,
+    /// Bytes handed to the file's buffer (shared with the [`CountingFile`]).
     bytes_written: Arc<AtomicU64>,
+    /// Chunks assembled in memory and written whole ([`Recorder::create_streaming`]).
+    buffered_chunks: bool,
+    /// Size of the records in the open chunk when it is assembled in memory (uncompressed).
+    open_chunk_bytes: u64,
     schemas: HashMap<String, u16>,
     channels: HashMap<String, ChannelInfo>,
     /// Topics in registration order, for the metadata record.
@@ -214,6 +225,23 @@ impl Recorder {
     /// Creates (truncates) `path` and writes the MCAP header; chunks compressed with
     /// `compression` ([`RUN_COMPRESSION`], [`SIM_COMPRESSION`]).
     pub fn create(path: &Path, compression: Option<mcap::Compression>) -> Result<Recorder> {
+        Recorder::create_with(path, compression, false)
+    }
+
+    /// [`Recorder::create`] for a recording that may be killed: each chunk is assembled in memory
+    /// and written whole when it closes (the `mcap` writer's non-seeking mode), so what reaches
+    /// the disk ends at a record boundary after the last closed chunk. With seeking, an open
+    /// chunk's placeholder header (length 2^64 − 1) reaches the disk, and Python `mcap`'s
+    /// reader raises on it after the file's last complete chunk.
+    fn create_streaming(path: &Path, compression: Option<mcap::Compression>) -> Result<Recorder> {
+        Recorder::create_with(path, compression, true)
+    }
+
+    fn create_with(
+        path: &Path,
+        compression: Option<mcap::Compression>,
+        buffered_chunks: bool,
+    ) -> Result<Recorder> {
         let file = File::create(path).map_err(|source| RecordError::Create {
             path: path.to_path_buf(),
             source,
@@ -229,7 +257,8 @@ impl Recorder {
             .compression_level(ZSTD_LEVEL)
             // Compress on the writer's own thread: zstd's worker pool only added buffer copies.
             .compression_threads(0)
-            .chunk_size(Some(CHUNK_SIZE));
+            .chunk_size(Some(CHUNK_SIZE))
+            .disable_seeking(buffered_chunks);
         let bytes_written = Arc::new(AtomicU64::new(0));
         let counting = CountingFile {
             inner: BufWriter::with_capacity(1 << 20, file),
@@ -247,6 +276,8 @@ impl Recorder {
             path: path.to_path_buf(),
             writer,
             bytes_written,
+            buffered_chunks,
+            open_chunk_bytes: 0,
             schemas: HashMap::new(),
             channels: HashMap::new(),
             topic_order: Vec::new(),
@@ -262,10 +293,11 @@ impl Recorder {
     }
 
     /// Bytes of MCAP written so far, the open chunk's included (for compressed chunks, what the
-    /// compressor has emitted): the file's size once [`Recorder::flush`] has run, before the
-    /// summary that [`Recorder::finish`] appends.
+    /// compressor has emitted, or the uncompressed size when the chunk is assembled in memory):
+    /// the file's size once [`Recorder::flush`] has run, before the summary that
+    /// [`Recorder::finish`] appends.
     pub fn bytes_written(&self) -> u64 {
-        self.bytes_written.load(Ordering::Relaxed)
+        self.bytes_written.load(Ordering::Relaxed) + self.open_chunk_bytes
     }
 
     /// Messages written so far.
@@ -281,7 +313,9 @@ impl Recorder {
             path: self.path.clone(),
             topic: String::new(),
             source,
-        })
+        })?;
+        self.open_chunk_bytes = 0;
+        Ok(())
     }
 
     /// Sets the offered QoS recorded for `topic` (default: [`QosProfile::default`]). Must come
@@ -406,6 +440,13 @@ impl Recorder {
             .writer
             .add_channel(schema_id, topic, "cdr", &metadata)
             .map_err(mcap_err)?;
+        if self.buffered_chunks {
+            // The Schema and Channel records in the open chunk (a shared schema counted again).
+            let schema = 23 + type_name.len() + "ros2msg".len() + schema_text.len();
+            let meta: usize = metadata.iter().map(|(k, v)| 8 + k.len() + v.len()).sum();
+            let channel = 25 + topic.len() + "cdr".len() + meta;
+            self.open_chunk_bytes += (schema + channel) as u64;
+        }
         self.channels.insert(
             topic.to_string(),
             ChannelInfo {
@@ -440,6 +481,7 @@ impl Recorder {
             log_time: log_time_ns,
             publish_time: publish_time_ns,
         };
+        let before = self.bytes_written.load(Ordering::Relaxed);
         self.writer
             .write_to_known_channel(&header, cdr)
             .map_err(|source| RecordError::Mcap {
@@ -447,6 +489,15 @@ impl Recorder {
                 topic: topic.into(),
                 source,
             })?;
+        if self.buffered_chunks {
+            // A chunk closed by its size reaches the file with this message in it.
+            self.open_chunk_bytes = if self.bytes_written.load(Ordering::Relaxed) == before {
+                // Opcode, length, channel, sequence, log and publish time, data.
+                self.open_chunk_bytes + 31 + cdr.len() as u64
+            } else {
+                0
+            };
+        }
         self.message_count += 1;
         self.time_range = Some(match self.time_range {
             None => (log_time_ns, log_time_ns),

@@ -124,7 +124,7 @@ impl RotatingRecorder {
             .ok_or_else(|| dir_err("has no name to derive the file names from".into()))?;
         let name = format!("{stem}_0.mcap");
         let path = dir.join(&name);
-        let mut recorder = Recorder::create(&path, RUN_COMPRESSION)?;
+        let mut recorder = Recorder::create_streaming(&path, RUN_COMPRESSION)?;
         // On disk at once, so that a file metadata.yaml lists is never empty.
         recorder.flush()?;
         let rec = RotatingRecorder {
@@ -294,7 +294,7 @@ impl RotatingRecorder {
     fn split(&mut self) -> Result<()> {
         let name = format!("{}_{}.mcap", self.stem, self.files.len());
         let path = self.opts.dir.join(&name);
-        let mut next = Recorder::create(&path, RUN_COMPRESSION)?;
+        let mut next = Recorder::create_streaming(&path, RUN_COMPRESSION)?;
         for (topic, &qos) in &self.pending_qos {
             next.set_qos(topic, qos)?;
         }
