@@ -144,7 +144,7 @@ impl RotatingRecorder {
             oldest_unflushed_ns: None,
             file_start_ns: None,
         };
-        rec.write_metadata_yaml(&[rec.current.clone()])?;
+        rec.write_metadata_yaml(std::slice::from_ref(&rec.current))?;
         Ok(rec)
     }
 
