@@ -407,3 +407,70 @@ fn replace_metadata_yaml(dir: &Path, text: &str) -> Result<()> {
     std::fs::write(&tmp, text).map_err(err)?;
     std::fs::rename(&tmp, &path).map_err(err)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::TrackPosition;
+
+    fn opts(dir: &Path, max_duration_ns: u64, flush_interval_ns: u64) -> RotateOptions {
+        RotateOptions {
+            dir: dir.to_path_buf(),
+            max_bytes: 0,
+            max_duration_ns,
+            flush_interval_ns,
+        }
+    }
+
+    /// The node hands the recorder to its own thread or task.
+    #[test]
+    fn rotating_recorder_is_send() {
+        fn send<T: Send>() {}
+        send::<RotatingRecorder>();
+    }
+
+    /// A file spans less than `max_duration_ns`: a message exactly that far past the file's first
+    /// one opens the next file, one a nanosecond earlier does not.
+    #[test]
+    fn duration_limit_is_exclusive() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut rec = RotatingRecorder::create(opts(&tmp.path().join("d"), 1000, 0)).unwrap();
+        let m = TrackPosition::default();
+        rec.write("/p", 5000, 0, &m).unwrap();
+        rec.write("/p", 5999, 0, &m).unwrap();
+        assert_eq!(rec.files().len(), 1);
+        rec.write("/p", 6000, 0, &m).unwrap();
+        assert_eq!(rec.files().len(), 2);
+        rec.write("/p", 6999, 0, &m).unwrap();
+        assert_eq!(rec.files().len(), 2);
+        rec.finish().unwrap();
+    }
+
+    /// The open chunk is written out when its oldest message is `flush_interval_ns` old, by a
+    /// write or a tick, not earlier; a tick with nothing to flush writes nothing.
+    #[test]
+    fn flush_comes_at_the_interval_after_the_oldest_unflushed_message() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut rec = RotatingRecorder::create(opts(&tmp.path().join("f"), 0, 100)).unwrap();
+        let path = rec.files()[0].clone();
+        let on_disk = || std::fs::metadata(&path).unwrap().len();
+        let empty = on_disk();
+        let m = TrackPosition::default();
+        rec.write("/p", 1000, 0, &m).unwrap();
+        rec.write("/p", 1050, 0, &m).unwrap();
+        rec.tick(1099).unwrap();
+        assert_eq!(on_disk(), empty);
+        rec.tick(1100).unwrap();
+        let flushed = on_disk();
+        assert!(flushed > empty);
+        rec.tick(5000).unwrap();
+        assert_eq!(on_disk(), flushed);
+        rec.write("/p", 5000, 0, &m).unwrap();
+        rec.write("/p", 5100, 0, &m).unwrap();
+        assert!(
+            on_disk() > flushed,
+            "the write at the interval flushes itself too"
+        );
+        rec.finish().unwrap();
+    }
+}
