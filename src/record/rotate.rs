@@ -93,7 +93,7 @@ pub struct RotatingRecorder {
     pending_qos: HashMap<String, QosProfile>,
     /// Log time of the first message written since the last flush.
     oldest_unflushed_ns: Option<u64>,
-    /// The first message of the current file's log time (the duration limit counts from it).
+    /// Log time of the current file's first message (the duration limit counts from it).
     file_start_ns: Option<u64>,
 }
 
@@ -174,6 +174,7 @@ impl RotatingRecorder {
         if !self.topic_idx.contains_key(topic) {
             self.add_topic(topic, T::TYPE_NAME, &T::schema_text());
         }
+        self.check_type(topic, T::TYPE_NAME)?;
         self.before_write(log_time_ns)?;
         self.recorder
             .write(topic, log_time_ns, publish_time_ns, msg)?;
@@ -194,6 +195,7 @@ impl RotatingRecorder {
         if !self.topic_idx.contains_key(topic) {
             self.add_topic(topic, type_name, schema_text);
         }
+        self.check_type(topic, type_name)?;
         self.before_write(log_time_ns)?;
         self.recorder.write_raw(
             topic,
@@ -262,6 +264,20 @@ impl RotatingRecorder {
             qos,
             count: 0,
         });
+    }
+
+    /// A topic keeps its first type in every file.
+    fn check_type(&self, topic: &str, type_name: &str) -> Result<()> {
+        let registered = &self.topics[self.topic_idx[topic]].type_name;
+        if registered != type_name {
+            return Err(RecordError::TypeMismatch {
+                path: self.recorder.path().to_path_buf(),
+                topic: topic.into(),
+                registered: registered.clone(),
+                requested: type_name.into(),
+            });
+        }
+        Ok(())
     }
 
     /// Opens the next file when the current one is full or long enough; never leaves a file

@@ -490,9 +490,10 @@ fn killed_recording_loses_at_most_the_flush_interval() {
     assert!(union == written);
 }
 
-/// The directory must be new or empty; errors are one line naming it.
+/// The directory must be new or empty; errors are one line naming it; QoS before the first
+/// message; a topic keeps its type.
 #[test]
-fn rotating_recorder_refuses_a_non_empty_directory_and_late_qos() {
+fn rotating_recorder_refuses_a_non_empty_directory_late_qos_and_a_changed_type() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("full");
     std::fs::create_dir(&dir).unwrap();
@@ -512,6 +513,11 @@ fn rotating_recorder_refuses_a_non_empty_directory_and_late_qos() {
         rec.set_qos(POSITION, QosProfile::default()),
         Err(RecordError::QosTooLate { .. })
     ));
+    let wrong = msg::encode(&accel(T0, 4)).unwrap();
+    let err = rec
+        .write_raw(POSITION, AccelChunk::TYPE_NAME, "", T0 + 1, T0, &wrong)
+        .unwrap_err();
+    assert!(matches!(err, RecordError::TypeMismatch { .. }), "{err}");
     rec.finish().unwrap();
     assert!(empty.join("empty_0.mcap").exists());
 }
