@@ -19,6 +19,7 @@ corrmon:
       depth: 1000                  # history depth of the input subscriptions
       alerts_depth: 100            # alerts kept for late-joining subscribers
     silence_timeout_s: 2.0         # an open passage is judged after this much silence
+    run_resume_s: 600.0            # restarted within this long after the last input: the same run (same alert ids)
     record:
       dir: ""                      # recording directory (rosbag2 MCAP + metadata.yaml); "" = off; `--record` overrides
       max_size_mb: 1024.0          # a new file at this size (0 = no limit)

@@ -82,6 +82,9 @@ pub struct MonitorOptions {
     /// together, they are resampled together). Their chunks arrive interleaved, so the last
     /// one ends within a chunk's duration; the results are the same whether they meet or not.
     pub sibling_wait_ns: u64,
+    /// The run's reference time when it is known beforehand (a node restarted during a run
+    /// resumes it): names the run in every `alert_id` instead of the first stamp received.
+    pub run_reference_ns: Option<u64>,
 }
 
 impl Default for MonitorOptions {
@@ -89,6 +92,7 @@ impl Default for MonitorOptions {
         MonitorOptions {
             assembler: AssemblerOptions::default(),
             sibling_wait_ns: 1_000_000_000,
+            run_reference_ns: None,
         }
     }
 }
@@ -284,10 +288,13 @@ impl Monitor {
         self.events.pop_front()
     }
 
-    /// The reference time (ns) of the run: the first stamp received; it names the run in
-    /// every `alert_id`.
+    /// The reference time (ns) of the run: the first stamp received (or the one given in
+    /// [`MonitorOptions::run_reference_ns`]); it names the run in every `alert_id`.
     pub fn run_start_ns(&self) -> u64 {
-        self.assembler.reference_time_ns().unwrap_or(0)
+        self.opts
+            .run_reference_ns
+            .or(self.assembler.reference_time_ns())
+            .unwrap_or(0)
     }
 
     /// The latest receive time seen, ns.

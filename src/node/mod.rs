@@ -156,7 +156,19 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
             .map_err(|e| out_err(&mp, e))?;
         std::fs::write(&mp, text).map_err(|e| out_err(&mp, e))?;
     }
-    let sinks = sinks::Sinks::create(&out_dir)?;
+    // A restart during a run resumes it (same alert ids), see `sinks::RunState`.
+    let resumed = sinks::RunState::load(&out_dir).filter(|s| {
+        s.line_id == line.line_id
+            && now_ns().saturating_sub(s.last_receive_ns) < (p.run_resume_s * 1e9) as u64
+    });
+    if let Some(s) = &resumed {
+        log::info!(
+            "corrmon: resuming the run of reference time {} (last input {:.1} s ago)",
+            s.run_reference_ns,
+            now_ns().saturating_sub(s.last_receive_ns) as f64 * 1e-9
+        );
+    }
+    let sinks = sinks::Sinks::create(&out_dir, resumed.is_some())?;
     let recorder = if p.record.dir.is_empty() {
         None
     } else {
@@ -201,6 +213,7 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
                 silence_s: p.silence_timeout_s,
                 ..MonitorOptions::default().assembler
             },
+            run_reference_ns: resumed.as_ref().map(|s| s.run_reference_ns),
             ..MonitorOptions::default()
         },
     });
@@ -225,6 +238,9 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
                 health,
                 params: thread_params,
                 out: out_tx,
+                out_dir,
+                line_id: line.line_id.clone(),
+                last_receive_ns: resumed.map(|s| s.last_receive_ns).unwrap_or(0),
             }
             .run(in_rx)
         })
@@ -390,6 +406,9 @@ struct MonitorLoop {
     health: Health,
     params: NodeParams,
     out: tokio::sync::mpsc::UnboundedSender<Out>,
+    out_dir: PathBuf,
+    line_id: String,
+    last_receive_ns: u64,
 }
 
 impl MonitorLoop {
@@ -406,6 +425,7 @@ impl MonitorLoop {
             match msg {
                 Ok(In::Accel(t, c)) => {
                     messages += 1;
+                    self.last_receive_ns = t;
                     self.health.on_accel(t, &c);
                     self.record_input(
                         &self.params.topics.accel.clone(),
@@ -418,6 +438,7 @@ impl MonitorLoop {
                 }
                 Ok(In::Position(t, f)) => {
                     messages += 1;
+                    self.last_receive_ns = t;
                     self.health.on_position(t, &f);
                     self.record_input(
                         &self.params.topics.position.clone(),
@@ -468,6 +489,7 @@ impl MonitorLoop {
             first_error.get_or_insert(e);
         }
         self.publish_diagnostics(now_ns(), &matched);
+        self.save_state();
         let records = self.monitor.records();
         let alerts = self.monitor.alerts();
         self.sinks.finish(&records, &alerts)?;
@@ -550,7 +572,24 @@ impl MonitorLoop {
         Ok(())
     }
 
+    /// `run_state.json`, once the run's reference time is known.
+    fn save_state(&self) {
+        let reference = self.monitor.run_start_ns();
+        if reference == 0 {
+            return;
+        }
+        let state = sinks::RunState {
+            line_id: self.line_id.clone(),
+            run_reference_ns: reference,
+            last_receive_ns: self.last_receive_ns,
+        };
+        if let Err(e) = state.save(&self.out_dir) {
+            log::error!("corrmon: {e}");
+        }
+    }
+
     fn publish_diagnostics(&mut self, now: u64, matched: &[(String, usize)]) {
+        self.save_state();
         let c = self.monitor.counts();
         self.health.on_outputs(
             c.section_records as u64,

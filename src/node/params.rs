@@ -122,6 +122,9 @@ pub struct NodeParams {
     pub qos: QosParams,
     /// Receive-time silence after which an open passage is judged, s.
     pub silence_timeout_s: f64,
+    /// A node started within this long after the last input of the previous process (same
+    /// output directory and line) resumes its run: the same `alert_id`s, files appended. s.
+    pub run_resume_s: f64,
     pub record: RecordParams,
     pub modes: ModesParam,
     /// Mode-table cache directory; empty: the default ($CORRMON_CACHE, else ~/.cache).
@@ -142,6 +145,7 @@ impl Default for NodeParams {
             topics: TopicParams::default(),
             qos: QosParams::default(),
             silence_timeout_s: 2.0,
+            run_resume_s: 600.0,
             record: RecordParams::default(),
             modes: ModesParam::Auto,
             mode_cache: String::new(),
@@ -261,6 +265,7 @@ impl NodeParams {
         for (name, v) in [
             ("record.max_size_mb", self.record.max_size_mb),
             ("record.max_duration_s", self.record.max_duration_s),
+            ("run_resume_s", self.run_resume_s),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!(
@@ -286,6 +291,7 @@ impl NodeParams {
             topics: &'a TopicParams,
             qos: QosMirror,
             silence_timeout_s: f64,
+            run_resume_s: f64,
             record: &'a RecordParams,
             modes: &'a str,
             mode_cache: &'a str,
@@ -313,6 +319,7 @@ impl NodeParams {
                 alerts_depth: self.qos.alerts_depth as u64,
             },
             silence_timeout_s: self.silence_timeout_s,
+            run_resume_s: self.run_resume_s,
             record: &self.record,
             modes: match self.modes {
                 ModesParam::Auto => "auto",
@@ -468,6 +475,6 @@ mod tests {
         assert_eq!(get("record.max_size_mb"), Some(ParamValue::Double(1024.0)));
         assert_eq!(get("line"), Some(ParamValue::String("l.yaml".into())));
         assert!(f.windows(2).all(|w| w[0].0 < w[1].0), "sorted, unique");
-        assert_eq!(f.len(), 21, "{f:?}");
+        assert_eq!(f.len(), 22, "{f:?}");
     }
 }

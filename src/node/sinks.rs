@@ -5,6 +5,10 @@
 //!
 //! Role: sink (file I/O). A crash leaves the appended log, whose last line per `alert_id` (or
 //! per section record) is the state at that moment.
+//!
+//! A node restarted during a run (see [`RunState`]) resumes the run: the files are appended
+//! to, and the final rewrite keeps the earlier process's lines — its section records as they
+//! are, its alerts (last line per `alert_id`) unless withdrawn or decided again now.
 
 use super::{out_err, NodeError};
 use crate::monitor::{alert_json, SectionRecord};
@@ -19,6 +23,49 @@ pub(super) struct Sinks {
     alerts_path: PathBuf,
     sections: File,
     alerts: File,
+    /// The lines of the run's earlier process (a resumed run).
+    prior_sections: Vec<serde_json::Value>,
+    prior_alerts: Vec<serde_json::Value>,
+}
+
+/// What a restarted node needs to resume a run: `OUT/run_state.json`, written every
+/// diagnostics period.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunState {
+    pub line_id: String,
+    /// The run's reference time (names it in every `alert_id`).
+    pub run_reference_ns: u64,
+    /// The receive time of the last input taken.
+    pub last_receive_ns: u64,
+}
+
+impl RunState {
+    pub const FILE: &'static str = "run_state.json";
+
+    /// The state left in `dir`, if any is readable.
+    pub fn load(dir: &Path) -> Option<RunState> {
+        let text = std::fs::read_to_string(dir.join(Self::FILE)).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// Writes the state into `dir` (a temporary file, then a rename).
+    pub fn save(&self, dir: &Path) -> Result<(), NodeError> {
+        let path = dir.join(Self::FILE);
+        let tmp = dir.join(".run_state.json.tmp");
+        let text = serde_json::to_vec(self).map_err(|e| out_err(&path, e))?;
+        std::fs::write(&tmp, text).map_err(|e| out_err(&tmp, e))?;
+        std::fs::rename(&tmp, &path).map_err(|e| out_err(&path, e))
+    }
+}
+
+/// The JSON lines of `path` (none if it is missing; unreadable lines skipped: a crash may cut
+/// the last one).
+fn read_lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
 }
 
 fn line<T: Serialize>(f: &mut File, path: &Path, v: &T) -> Result<(), NodeError> {
@@ -43,16 +90,31 @@ fn rewrite<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), NodeError> {
 }
 
 impl Sinks {
-    /// Starts both files empty (a new run).
-    pub(super) fn create(dir: &Path) -> Result<Sinks, NodeError> {
+    /// Starts both files empty (a new run), or, resuming a run, appends to them.
+    pub(super) fn create(dir: &Path, resume: bool) -> Result<Sinks, NodeError> {
         let sections_path = dir.join("sections.jsonl");
         let alerts_path = dir.join("alerts.jsonl");
-        let open = |p: &Path| File::create(p).map_err(|e| out_err(p, e));
+        let (prior_sections, prior_alerts) = if resume {
+            (read_lines(&sections_path), read_lines(&alerts_path))
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        let open = |p: &Path| {
+            std::fs::OpenOptions::new()
+                .create(true)
+                .write(true)
+                .append(resume)
+                .truncate(!resume)
+                .open(p)
+                .map_err(|e| out_err(p, e))
+        };
         Ok(Sinks {
             sections: open(&sections_path)?,
             alerts: open(&alerts_path)?,
             sections_path,
             alerts_path,
+            prior_sections,
+            prior_alerts,
         })
     }
 
@@ -70,9 +132,35 @@ impl Sinks {
         records: &[SectionRecord],
         alerts: &[CorrugationAlert],
     ) -> Result<(), NodeError> {
-        rewrite(&self.sections_path, records)?;
-        let alerts: Vec<serde_json::Value> = alerts.iter().map(alert_json).collect();
-        rewrite(&self.alerts_path, &alerts)
+        let mut sections = self.prior_sections;
+        for r in records {
+            sections.push(serde_json::to_value(r).map_err(|e| out_err(&self.sections_path, e))?);
+        }
+        rewrite(&self.sections_path, &sections)?;
+        let now: Vec<serde_json::Value> = alerts.iter().map(alert_json).collect();
+        let id = |v: &serde_json::Value| {
+            v.get("alert_id")
+                .and_then(|x| x.as_str())
+                .map(str::to_string)
+        };
+        // The earlier process's alerts: the last line per id, unless withdrawn or decided now.
+        let mut last: Vec<(String, serde_json::Value)> = Vec::new();
+        for v in self.prior_alerts {
+            if let Some(k) = id(&v) {
+                last.retain(|(x, _)| *x != k);
+                last.push((k, v));
+            }
+        }
+        let mut merged: Vec<serde_json::Value> = last
+            .into_iter()
+            .filter(|(k, v)| {
+                v.get("level").and_then(|l| l.as_u64()) != Some(0)
+                    && !now.iter().any(|n| id(n).as_deref() == Some(k))
+            })
+            .map(|(_, v)| v)
+            .collect();
+        merged.extend(now);
+        rewrite(&self.alerts_path, &merged)
     }
 }
 
@@ -104,6 +192,44 @@ pub(super) fn utc_stamp(t: std::time::SystemTime) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn alert(id: &str, level: u8) -> CorrugationAlert {
+        CorrugationAlert {
+            alert_id: id.into(),
+            level,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_resumed_run_keeps_the_earlier_alerts_unless_withdrawn_or_decided_again() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut first = Sinks::create(dir.path(), false).unwrap();
+        for (id, level) in [("a", 2), ("b", 1), ("c", 3), ("b", 0)] {
+            first.alert(&alert(id, level)).unwrap();
+        }
+        drop(first); // a crash: no final rewrite
+        let second = Sinks::create(dir.path(), true).unwrap();
+        second.finish(&[], &[alert("c", 1), alert("d", 2)]).unwrap();
+        let ids: Vec<(String, u64)> = read_lines(&dir.path().join("alerts.jsonl"))
+            .iter()
+            .map(|v| {
+                (
+                    v["alert_id"].as_str().unwrap().to_string(),
+                    v["level"].as_u64().unwrap(),
+                )
+            })
+            .collect();
+        assert_eq!(
+            ids,
+            [("a".into(), 2), ("c".into(), 1), ("d".into(), 2)],
+            "a kept, b withdrawn, c decided again now"
+        );
+        // A new run starts empty.
+        let third = Sinks::create(dir.path(), false).unwrap();
+        third.finish(&[], &[]).unwrap();
+        assert!(read_lines(&dir.path().join("alerts.jsonl")).is_empty());
+    }
 
     #[test]
     fn utc_stamps_of_known_instants() {

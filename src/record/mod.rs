@@ -24,7 +24,6 @@ use serde::Serialize;
 
 use crate::msg::{self, MsgError, RosMessage};
 
-
 /// Errors of recording; every message names the file and, where there is one, the topic.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
