@@ -13,6 +13,9 @@
 //!   timeout, and builds `/diagnostics` every period;
 //! - the analysis workers ([`Workers`]), as in `replay`.
 //!
+//! Alerts, withdrawals and warnings also go to `/rosout` (ros2-client's rosout writer), besides
+//! the `log` output on stderr.
+//!
 //! The monitor gets what `replay` gives it from a bag (receive time, decoded message): a bag
 //! played onto DDS, even faster than real time, yields the same section records and alerts;
 //! only the decision stamps (receive time) differ.
@@ -122,6 +125,8 @@ enum Out {
     Alert(Box<CorrugationAlert>),
     Spectrum(Box<SectionSpectrum>),
     Diagnostics(Box<DiagnosticArray>),
+    /// A line for `/rosout` (it also went to the `log` output).
+    Rosout(ros2_client::ros2::LogLevel, String),
 }
 
 /// Runs the node until SIGINT or SIGTERM (or, with `exit_after_idle`, the inputs' end).
@@ -347,6 +352,10 @@ async fn dds_main(
                     Out::Alert(a) => alerts_pub.async_publish(*a).await.map_err(|e| e.to_string()),
                     Out::Spectrum(s) => spectra_pub.async_publish(*s).await.map_err(|e| e.to_string()),
                     Out::Diagnostics(d) => diag_pub.async_publish(*d).await.map_err(|e| e.to_string()),
+                    Out::Rosout(level, text) => {
+                        ros2_client::rosout!(node, level, "{}", text);
+                        Ok(())
+                    }
                 };
                 if let Err(e) = r {
                     log::warn!("corrmon: publishing failed: {e}");
@@ -557,6 +566,9 @@ impl MonitorLoop {
                 Event::Warning(w) => {
                     log::warn!("corrmon: {w}");
                     self.health.on_warning(&w);
+                    let _ = self
+                        .out
+                        .send(Out::Rosout(ros2_client::ros2::LogLevel::Warn, w));
                 }
                 Event::Signatures {
                     sensor_id,
