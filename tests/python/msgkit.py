@@ -254,3 +254,35 @@ def random_message(rng: np.random.Generator, typename: str, store: Typestore) ->
     """A plain dict with random values of every field, special floats and odd lengths included."""
     _consts, fields = store.fielddefs[typename]
     return {name: _random_field(rng, node, store) for name, node in fields}
+
+
+def corrmon_binary(dest_dir: Path) -> Path:
+    """Builds `corrmon` (release, as the other tests run it) and copies the binary into
+    `dest_dir`, so that a later build of another checkout into a shared target directory cannot
+    swap it under a running test. With CORRMON_BIN set, that binary is copied instead (a
+    build made beforehand)."""
+    dest = Path(dest_dir) / "corrmon"
+    given = os.environ.get("CORRMON_BIN")
+    if given:
+        dest.write_bytes(Path(given).read_bytes())
+        dest.chmod(0o755)
+        return dest
+    proc = subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "--bin", "corrmon", "--message-format=json"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=1800,
+        env={**os.environ, "CARGO_TERM_COLOR": "never"},
+    )
+    assert proc.returncode == 0, f"cargo build --bin corrmon failed:\n{proc.stderr}"
+    exes = [
+        json.loads(line)["executable"]
+        for line in proc.stdout.splitlines()
+        if line.startswith("{") and '"executable":"' in line
+    ]
+    exes = [e for e in exes if e and Path(e).name == "corrmon"]
+    assert exes, f"cargo named no corrmon executable:\n{proc.stdout[-2000:]}"
+    dest.write_bytes(Path(exes[-1]).read_bytes())
+    dest.chmod(0o755)
+    return dest
