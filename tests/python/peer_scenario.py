@@ -70,20 +70,26 @@ def axis_names() -> dict[int, str]:
     }
 
 
-def load_bag(path: Path, topics: dict[str, str]):
-    """[(log_time_ns, topic, IDL message)] of the input topics, in log-time order, and the
-    chunk counts per `sensor axis`."""
+def load_bag(path: Path, publish_on: dict[str, str]):
+    """[(log_time_ns, topic to publish on, IDL message)] of the bag's messages of the types
+    in `publish_on` ({ROS type: topic}), in log-time order, and the chunk counts per
+    `sensor axis`."""
     out = []
     chunks: dict[str, int] = {}
     axes = axis_names()
     with path.open("rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        topics = [
+            ch.topic
+            for ch in summary.channels.values()
+            if summary.schemas[ch.schema_id].name in publish_on
+        ]
         for schema, channel, message, decoded in reader.iter_decoded_messages(
-            topics=list(topics), log_time_order=True
+            topics=topics, log_time_order=True
         ):
-            ros_type = topics[channel.topic]
-            assert schema.name == ros_type, f"{channel.topic}: schema {schema.name}"
-            out.append((message.log_time, channel.topic, dp_.to_idl(decoded, ros_type)))
+            ros_type = schema.name
+            out.append((message.log_time, publish_on[ros_type], dp_.to_idl(decoded, ros_type)))
             if ros_type == ACCEL_TYPE:
                 key = f"{decoded.sensor_id} {axes.get(decoded.axis, 'axis?')}"
                 chunks[key] = chunks.get(key, 0) + 1
@@ -237,8 +243,9 @@ def scenario(args, result: dict) -> None:
     def phase(name: str):
         phases[name] = now_ns()
 
-    topics = {args.accel_topic: ACCEL_TYPE, args.position_topic: POSITION_TYPE}
-    messages, chunks = load_bag(args.bag, topics)
+    messages, chunks = load_bag(
+        args.bag, {ACCEL_TYPE: args.accel_topic, POSITION_TYPE: args.position_topic}
+    )
     result["published"] = {
         "messages": len(messages),
         "per_topic": {
@@ -403,8 +410,8 @@ def main(argv=None) -> int:
     ap.add_argument("--silence-s", type=float, default=2.0, help="the node's silence_timeout_s")
     ap.add_argument("--alerts-depth", type=int, default=100, help="the node's qos.alerts_depth")
     ap.add_argument("--node-fqn", default="/corrmon")
-    ap.add_argument("--accel-topic", default="/corrmon/accel")
-    ap.add_argument("--position-topic", default="/corrmon/position")
+    ap.add_argument("--accel-topic", default="/corrmon/accel", help="publish the bag's AccelChunks here")
+    ap.add_argument("--position-topic", default="/corrmon/position", help="and its TrackPositions here")
     ap.add_argument("--alerts-topic", default="/corrmon/alerts")
     ap.add_argument("--get-params", nargs="*", default=["topics.accel", "qos.depth", "line"])
     args = ap.parse_args(argv)
