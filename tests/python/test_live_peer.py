@@ -297,17 +297,21 @@ def test_node_output_files_equal_replay(live):
 
 
 def test_diagnostics_every_second(live):
+    """/diagnostics arrives about every second (the peer's 20 ms polling included), and the
+    node's own stamps are a period (1 s) or more apart."""
     rows = [
         r for r in _rows(live, "diagnostics")
         if _phase(live, "node_matched") <= r["recv_ns"] < _phase(live, "sigint")
     ]  # fmt: skip
     assert len(rows) >= 8, f"{len(rows)} /diagnostics samples over the run"
-    src = [r["source_ns"] for r in rows]
-    gaps = sorted((b - a) * 1e-9 for a, b in zip(src, src[1:]))
-    assert 0.95 <= gaps[len(gaps) // 2] <= 1.2, gaps
-    assert gaps[0] >= 0.9 and gaps[-1] <= 3.0, gaps
-    for r in rows:  # stamped with the node's clock when written
-        assert abs(_stamp_ns(r["msg"]) - r["source_ns"]) < 500_000_000, r["msg"]["header"]
+    recv = [r["recv_ns"] for r in rows]
+    gaps = sorted((b - a) * 1e-9 for a, b in zip(recv, recv[1:]))
+    assert 0.9 <= gaps[len(gaps) // 2] <= 1.3 and gaps[-1] <= 3.0, gaps
+    stamps = [_stamp_ns(r["msg"]) for r in rows]
+    periods = [(b - a) * 1e-9 for a, b in zip(stamps, stamps[1:])]
+    assert min(periods) >= PARAMS["diagnostics_period_s"] - 1e-3, periods
+    for r in rows:  # stamped with the node's clock when made, and sent at once
+        assert 0 <= r["source_ns"] - _stamp_ns(r["msg"]) < 500_000_000, r["msg"]["header"]
 
 
 def test_diagnostics_statuses_while_the_data_flows(live):
