@@ -28,6 +28,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -41,7 +42,7 @@ import msgkit
 REPO = msgkit.REPO
 NETNS = REPO / "tests" / "netns.sh"
 SCENARIO = Path(__file__).with_name("peer_scenario.py")
-PYTHON = os.environ.get("CORRMON_PEER_PYTHON") or __import__("sys").executable
+PYTHON = sys.executable  # the venv of the tests, also inside the namespace
 ALERT_TYPE = "corrmon_msgs/msg/CorrugationAlert"
 LEVEL_NONE = ddspeer.constants(ALERT_TYPE)["LEVEL_NONE"]
 RATE = 10.0
