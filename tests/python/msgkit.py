@@ -260,7 +260,8 @@ def corrmon_binary(dest_dir: Path) -> Path:
     """Builds `corrmon` (release, as the other tests run it) and copies the binary into
     `dest_dir`, so that a later build of another checkout into a shared target directory cannot
     swap it under a running test. With CORRMON_BIN set, that binary is copied instead (a
-    build made beforehand)."""
+    build made beforehand). Caveat, as for `cargo run`: with a CARGO_TARGET_DIR shared by
+    several checkouts, `target/release/corrmon` is whichever checkout linked it last."""
     dest = Path(dest_dir) / "corrmon"
     given = os.environ.get("CORRMON_BIN")
     if given:
