@@ -510,8 +510,10 @@ fn main() -> ExitCode {
 
 /// Logging to stderr: corrmon's own lines at `level` (a `log` level, or a whole env_logger
 /// filter when it names targets), the DDS libraries' at warn; `RUST_LOG` replaces it all.
-/// Silenced: RustDDS's warning per datagram over 1 500 bytes, and ros2-client's error line
-/// each time a matched count is asked for before the first match (it answers 0, rightly).
+/// Silenced: RustDDS's warning per datagram over 1 500 bytes, ros2-client's error line each
+/// time a matched count is asked for before the first match (it answers 0, rightly) and its
+/// warning per parameter request from a client that sends no related-sample identity (plain
+/// DDS clients; the request is served all the same).
 fn init_logging(level: &str) {
     let spec = std::env::var("RUST_LOG").unwrap_or_else(|_| {
         if level.contains('=') {
@@ -522,7 +524,7 @@ fn init_logging(level: &str) {
     });
     env_logger::Builder::new()
         .parse_filters(&format!(
-            "{spec},rustdds::network::udp_sender=error,ros2_client::node=off"
+            "{spec},rustdds::network::udp_sender=error,ros2_client::node=off,ros2_client::service::wrappers=error"
         ))
         .format_timestamp_millis()
         .init();
