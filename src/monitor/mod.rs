@@ -76,8 +76,9 @@ pub enum Event {
 #[derive(Debug, Clone)]
 pub struct MonitorOptions {
     pub assembler: AssemblerOptions,
-    /// How long (receive time, ns) a finished axle-box passage waits for the passages of the
-    /// other sensors of its wheelset through the same section, to be analysed with them
+    /// How long at most (receive time, ns) a finished axle-box passage waits for the passages
+    /// of the other sensors of its wheelset through the same section (a group with a passage
+    /// of every axle-box stream seen on the wheelset goes at once), to be analysed with them
     /// ([`Analyser::analyse_many`](crate::spectra::Analyser::analyse_many): sampled
     /// together, they are resampled together). Their chunks arrive interleaved, so the last
     /// one ends within a chunk's duration; the results are the same whether they meet or not.
@@ -163,6 +164,9 @@ pub struct Monitor {
     assembler: Assembler,
     /// Axle-box passages waiting for their siblings: (key, due receive time, passages).
     waiting: Vec<(SiblingKey, u64, Vec<Passage>)>,
+    /// The axle-box streams (sensor, axis) seen per wheelset: a sibling group with a passage
+    /// of each is complete and goes at once instead of waiting `sibling_wait_ns`.
+    axle_box_streams: BTreeMap<u16, BTreeSet<(String, u8)>>,
     jobs: VecDeque<Job>,
     next_seq: u64,
     /// Results that came before an earlier job's.
@@ -208,6 +212,7 @@ impl Monitor {
             opts: options,
             assembler,
             waiting: Vec::new(),
+            axle_box_streams: BTreeMap::new(),
             jobs: VecDeque::new(),
             next_seq: 0,
             done: BTreeMap::new(),
@@ -234,7 +239,15 @@ impl Monitor {
     pub fn push(&mut self, receive_ns: u64, input: Input) {
         self.last_receive_ns = self.last_receive_ns.max(receive_ns);
         let done = match input {
-            Input::Accel(c) => self.assembler.push_accel_owned(receive_ns, c),
+            Input::Accel(c) => {
+                if c.location == AccelChunk::LOCATION_AXLE_BOX {
+                    let streams = self.axle_box_streams.entry(c.wheelset).or_default();
+                    if !streams.iter().any(|(id, ax)| *ax == c.axis && *id == c.sensor_id) {
+                        streams.insert((c.sensor_id.clone(), c.axis));
+                    }
+                }
+                self.assembler.push_accel_owned(receive_ns, c)
+            }
             Input::Position(p) => self.assembler.push_position(receive_ns, &p),
             Input::Tick => self.assembler.tick(receive_ns),
         };
@@ -370,14 +383,27 @@ impl Monitor {
             self.new_job(vec![p]);
             return;
         };
-        match self.waiting.iter_mut().find(|(k, _, _)| *k == key) {
-            Some((_, _, group)) => group.push(p),
+        let expected = self
+            .axle_box_streams
+            .get(&p.sensor.wheelset)
+            .map_or(1, |s| s.len());
+        let i = match self.waiting.iter().position(|(k, _, _)| *k == key) {
+            Some(i) => {
+                self.waiting[i].2.push(p);
+                i
+            }
             None => {
                 let due = p
                     .decided_log_time_ns
                     .saturating_add(self.opts.sibling_wait_ns);
                 self.waiting.push((key, due, vec![p]));
+                self.waiting.len() - 1
             }
+        };
+        // Every stream of the wheelset has its passage: no need to wait (the alert latency).
+        if self.waiting[i].2.len() >= expected {
+            let (_, _, group) = self.waiting.remove(i);
+            self.new_job(group);
         }
     }
 
