@@ -27,7 +27,13 @@ ENV = {**os.environ, "CARGO_TERM_COLOR": "never"}
 
 @lru_cache(maxsize=None)
 def binaries() -> dict[str, Path]:
-    """`corrmon` and the test examples, built once (release) in the cargo target dir."""
+    """`corrmon` and the test examples, built once (release) in the cargo target dir; or, with
+    CORRMON_NODE_TEST_BIN set, taken from that directory as they are (a target dir shared by
+    several worktrees of the crate may hold another worktree's build)."""
+    pre = os.environ.get("CORRMON_NODE_TEST_BIN")
+    if pre:
+        names = ("corrmon", "fault_publisher", "node_listener")
+        return {n: Path(pre) / n for n in names}
     proc = subprocess.run(
         ["cargo", "build", "--release", "--quiet", "--bin", "corrmon"]
         + ["--example", "fault_publisher", "--example", "node_listener"],
