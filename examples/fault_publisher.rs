@@ -202,14 +202,13 @@ async fn run(o: Opts, plan: Vec<(f64, Msg)>) -> Result<u64, String> {
     let spin = tokio::spawn(node.spinner().map_err(|e| e.to_string())?.spin());
     let qos = dds::play_qos(1000);
     let topics = Topics::default();
-    let accel = dds::publisher::<AccelChunk>(&mut node, &topics.accel, &qos)
-        .map_err(|e| e.to_string())?;
+    let accel =
+        dds::publisher::<AccelChunk>(&mut node, &topics.accel, &qos).map_err(|e| e.to_string())?;
     let position = dds::publisher::<TrackPosition>(&mut node, &topics.position, &qos)
         .map_err(|e| e.to_string())?;
     let garbage = match o.garbage {
         Some(_) => Some(
-            dds::publisher::<Garbage>(&mut node, &topics.accel, &qos)
-                .map_err(|e| e.to_string())?,
+            dds::publisher::<Garbage>(&mut node, &topics.accel, &qos).map_err(|e| e.to_string())?,
         ),
         None => None,
     };
