@@ -25,7 +25,7 @@ import nodekit
 
 RATE = "10"
 SECTIONS = ["S01", "S02", "S03", "S04", "S05"]
-STALE, WARN, ERROR = 3, 2 - 1, 2
+WARN, ERROR, STALE = 1, 2, 3  # diagnostic_msgs/DiagnosticStatus levels
 
 # name: (fault_publisher flags, or a list of such for successive processes; sections hit;
 #        sensors hit; issue regex; sections judged as replay judges the clean bag)
