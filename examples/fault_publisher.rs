@@ -197,7 +197,7 @@ fn schedule(o: &Opts) -> Result<Vec<(f64, Msg)>, String> {
 }
 
 async fn run(o: Opts, plan: Vec<(f64, Msg)>) -> Result<u64, String> {
-    let ctx = dds::context().map_err(|e| e.to_string())?;
+    let ctx = dds::context(None).map_err(|e| e.to_string())?;
     let mut node = dds::node(&ctx, "/", "fault_publisher", &[]).map_err(|e| e.to_string())?;
     let spin = tokio::spawn(node.spinner().map_err(|e| e.to_string())?.spin());
     let qos = dds::play_qos(1000);

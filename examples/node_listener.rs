@@ -22,7 +22,7 @@ fn line(topic: &str, msg: &impl serde::Serialize) {
 }
 
 async fn run(diag_topic: String, alerts_topic: String) -> Result<(), String> {
-    let ctx = dds::context().map_err(|e| e.to_string())?;
+    let ctx = dds::context(None).map_err(|e| e.to_string())?;
     let mut node = dds::node(&ctx, "/", "node_listener", &[]).map_err(|e| e.to_string())?;
     let spin = tokio::spawn(node.spinner().map_err(|e| e.to_string())?.spin());
     let diag = dds::subscription::<DiagnosticArray>(&mut node, &diag_topic, &dds::status_qos())

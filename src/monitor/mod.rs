@@ -242,7 +242,10 @@ impl Monitor {
             Input::Accel(c) => {
                 if c.location == AccelChunk::LOCATION_AXLE_BOX {
                     let streams = self.axle_box_streams.entry(c.wheelset).or_default();
-                    if !streams.iter().any(|(id, ax)| *ax == c.axis && *id == c.sensor_id) {
+                    if !streams
+                        .iter()
+                        .any(|(id, ax)| *ax == c.axis && *id == c.sensor_id)
+                    {
                         streams.insert((c.sensor_id.clone(), c.axis));
                     }
                 }

@@ -41,6 +41,8 @@ mod silence;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
+mod tests_reorder;
+#[cfg(test)]
 mod tests_silence;
 
 pub use assembler::{Assembler, AssemblerOptions};

@@ -66,6 +66,28 @@ impl Run {
         self.t0 + self.len as f64 / self.fs
     }
 
+    /// True when the run already holds exactly `samples` from time `t0` on (bit for bit, to
+    /// the nearest sample): a duplicate of a chunk received before.
+    pub(super) fn holds(&self, t0: f64, samples: &[f32]) -> bool {
+        let i = ((t0 - self.t0) * self.fs).round();
+        if !(i >= 0.0 && i as usize + samples.len() <= self.len) || samples.is_empty() {
+            return false;
+        }
+        let i = i as usize;
+        let mut k = 0;
+        for p in self.pieces(i, i + samples.len()) {
+            let x = p.samples();
+            if x.iter()
+                .zip(&samples[k..k + x.len()])
+                .any(|(a, b)| a.to_bits() != b.to_bits())
+            {
+                return false;
+            }
+            k += x.len();
+        }
+        k == samples.len()
+    }
+
     /// Drops the first `n` samples (at most all of them); `t0` stays the time of sample 0.
     pub(super) fn drop_front(&mut self, n: usize) {
         let n = n.min(self.len);

@@ -195,6 +195,17 @@ impl Assembler {
                 s.breaks
                     .push((t0, format!("{non_finite} non-finite samples")));
             }
+            // A chunk overtaken by the next one: the run before the last ends where it starts
+            // and it ends where the last run starts (its absence made that gap).
+            let late = match s.runs.as_slice() {
+                [.., before, last] => {
+                    let tol =
+                        (0.5 / fs).max(STAMP_JITTER_FRACTION * chunk.samples.len() as f64 / fs);
+                    let dur = chunk.samples.len() as f64 / fs;
+                    (t0 - before.t_end()).abs() <= tol && t0 + dur <= last.t0 + tol
+                }
+                _ => false,
+            };
             match s.runs.last_mut() {
                 // A per-chunk measured rate (20479.98 Hz) is the same rate; a real change of
                 // the sampling rate is far larger than RATE_TOLERANCE.
@@ -215,6 +226,18 @@ impl Assembler {
                         (0.5 / fs).max(STAMP_JITTER_FRACTION * chunk.samples.len() as f64 / fs);
                     if (t0 - expected).abs() <= tol {
                         run.extend(chunk);
+                    } else if t0 < expected && (late || run.holds(t0, &chunk.samples)) {
+                        // A duplicate, or a chunk overtaken by the next one: not a clock jump
+                        // (the time axis stays); a late chunk's gap stays a gap.
+                        let what = if late {
+                            "arrived after the next one (out of order); dropped, its gap stays"
+                        } else {
+                            "repeats samples already received (duplicate); dropped"
+                        };
+                        warns.push(format!(
+                            "sensor {} chunk at log time {log_s:.3} s: {what}",
+                            c.sensor_id
+                        ));
                     } else if t0 < expected {
                         // Backwards clock jump (or overlap): continue this sensor's time axis.
                         let shift = expected - t0;

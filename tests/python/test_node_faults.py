@@ -216,16 +216,6 @@ def test_sections_away_from_the_fault_are_judged_as_replay(faulted, clean_replay
     """Records of the sections away from the fault equal the clean replay's, `header` dropped;
     after the clock jump their times are 100 s later."""
     name = faulted["name"]
-    if name == "duplicates_out_of_order":
-        request.applymarker(
-            pytest.mark.xfail(
-                strict=True,
-                reason="section::sensors takes a duplicate or late chunk for a backwards clock "
-                "jump and shifts the sensor's time axis forward for good (clock_offset), so the "
-                "sections after the fault are cut at the wrong places (and the vehicle "
-                "signatures learned from them change earlier sections' final judgement)",
-            )
-        )
     failures = []
     for sec in FAULTS[name][4]:
         shift = 100.0 if name == "clock_jump" and SECTIONS.index(sec) > 3 else 0.0

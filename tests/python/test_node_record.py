@@ -87,7 +87,6 @@ def test_every_mcap_file_decodes_completely_and_holds_the_inputs_and_alerts(reco
     assert not missing, f"alerts of alerts.jsonl not in the recording: {missing}"
 
 
-@pytest.mark.xfail(strict=True, reason="metadata.yaml comes with the rotating recorder")
 def test_rosbags_reads_the_recording_directory(recorded, store):
     d, _ = recorded
     assert (d / "metadata.yaml").is_file(), f"no metadata.yaml in {d}"
