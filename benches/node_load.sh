@@ -6,7 +6,9 @@
 #     duplicate counts per sensor from /diagnostics),
 #   - the node's CPU (user + system, % of one core) and peak RSS over the playing time,
 #   - the alert latency after the train leaves a section (examples/node_probe.rs: from the
-#     position fix with the last wheelset out of the section to the alert's arrival), p50/p99.
+#     position fix with the last wheelset out of the section to the alert's arrival; negative
+#     when the alert, decided from an earlier wheelset's passages, comes first), p50/p99, and
+#     the same after the leading wheelset left.
 # Usage: bash benches/node_load.sh [SENSORS=16] [SECONDS=300] [record]
 #   record: the node also records everything (rosbag2 directory) into out/bench/node_load/rec.
 set -euo pipefail
@@ -81,5 +83,7 @@ print(f"{n} sensors x 25.6 kHz, {secs:.0f} s, reliable: published {published}, n
       f"(lost {published - taken}); node gaps {gaps}, duplicates {dups}; node exit {rc}")
 print(f"node CPU {100 * cpu_s / wall:.1f} % of one core over {wall:.0f} s; peak RSS {int(hwm) / 1024:.0f} MB")
 print(f"alert latency after the train left the section: p50 {probe['latency_p50_ms']:.0f} ms, "
-      f"p99 {probe['latency_p99_ms']:.0f} ms, max {probe['latency_max_ms']:.0f} ms over {probe['alerts_timed']} alerts")
+      f"p99 {probe['latency_p99_ms']:.0f} ms, max {probe['latency_max_ms']:.0f} ms over {probe['alerts_timed']} alerts "
+      f"(negative: before the last wheelset was out); after the leading wheelset left: "
+      f"p50 {probe['after_lead_p50_ms']:.0f} ms, p99 {probe['after_lead_p99_ms']:.0f} ms")
 PYEOF

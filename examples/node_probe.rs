@@ -2,7 +2,8 @@
 //! position, alerts and diagnostics topics and measures the alert latency — from the moment the
 //! train has left a section (the first position fix with the leading wheelset past the
 //! section's end by the vehicle's length, i.e. the last wheelset out) to the moment the
-//! section's first alert arrives — on this machine's wall clock (one clock for both ends).
+//! section's first alert arrives — on this machine's wall clock (one clock for both ends); an
+//! alert decided from an earlier wheelset's passages may come before that (negative latency).
 //!
 //! Run inside `tests/netns.sh`. Stops at SIGINT / SIGTERM, or after `--seconds`, and prints one
 //! JSON object: latencies (ms) per alert, their p50 / p99, and the last diagnostics values.
@@ -55,8 +56,10 @@ async fn main() -> anyhow::Result<()> {
     let diags =
         dds::subscription::<DiagnosticArray>(&mut node, "/diagnostics", &dds::status_qos())?;
     let mut exited: HashMap<String, u64> = HashMap::new();
-    let mut latencies: Vec<(String, f64)> = Vec::new();
-    let mut seen: HashMap<String, ()> = HashMap::new();
+    // The leading wheelset out of the section (its passages can be judged from then on).
+    let mut lead_out: HashMap<String, u64> = HashMap::new();
+    // The first alert of each (section, rail): its section and arrival time.
+    let mut first: BTreeMap<String, (String, u64)> = BTreeMap::new();
     let mut last_diag: BTreeMap<String, BTreeMap<String, String>> = BTreeMap::new();
     let mut ps = std::pin::pin!(pos.async_stream());
     let mut al = std::pin::pin!(alerts.async_stream());
@@ -69,7 +72,11 @@ async fn main() -> anyhow::Result<()> {
             Some(Ok((p, _))) = ps.next() => {
                 let now = now_ns();
                 for s in &line.sections {
-                    if p.chainage_m >= s.end_m.max(s.start_m) + length && !exited.contains_key(&s.id) {
+                    let end = s.end_m.max(s.start_m);
+                    if p.chainage_m >= end && !lead_out.contains_key(&s.id) {
+                        lead_out.insert(s.id.clone(), now);
+                    }
+                    if p.chainage_m >= end + length && !exited.contains_key(&s.id) {
                         exited.insert(s.id.clone(), now);
                     }
                 }
@@ -77,10 +84,8 @@ async fn main() -> anyhow::Result<()> {
             Some(Ok((a, _))) = al.next() => {
                 let now = now_ns();
                 let key = format!("{}:{}", a.section_id, a.rail);
-                if a.level > 0 && seen.insert(key.clone(), ()).is_none() {
-                    if let Some(t) = exited.get(&a.section_id) {
-                        latencies.push((key, (now as f64 - *t as f64) * 1e-6));
-                    }
+                if a.level > 0 {
+                    first.entry(key).or_insert((a.section_id.clone(), now));
                 }
             }
             Some(Ok((d, _))) = di.next() => {
@@ -93,6 +98,16 @@ async fn main() -> anyhow::Result<()> {
             _ = &mut deadline => break,
         }
     }
+    // Negative: the alert came before the last wheelset was out (from an earlier wheelset).
+    let latencies: Vec<(String, f64)> = first
+        .iter()
+        .filter_map(|(k, (sec, t))| exited.get(sec).map(|e| (k.clone(), (*t as f64 - *e as f64) * 1e-6)))
+        .collect();
+    let mut lead_ms: Vec<f64> = first
+        .values()
+        .filter_map(|(sec, t)| lead_out.get(sec).map(|e| (*t as f64 - *e as f64) * 1e-6))
+        .collect();
+    lead_ms.sort_by(|a, b| a.total_cmp(b));
     let mut ms: Vec<f64> = latencies.iter().map(|l| l.1).collect();
     ms.sort_by(|a, b| a.total_cmp(b));
     let out = serde_json::json!({
@@ -101,6 +116,8 @@ async fn main() -> anyhow::Result<()> {
         "latency_p50_ms": percentile(&ms, 0.5),
         "latency_p99_ms": percentile(&ms, 0.99),
         "latency_max_ms": ms.last(),
+        "after_lead_p50_ms": percentile(&lead_ms, 0.5),
+        "after_lead_p99_ms": percentile(&lead_ms, 0.99),
         "diagnostics": last_diag,
     });
     println!("{out}");
