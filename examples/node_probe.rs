@@ -101,7 +101,11 @@ async fn main() -> anyhow::Result<()> {
     // Negative: the alert came before the last wheelset was out (from an earlier wheelset).
     let latencies: Vec<(String, f64)> = first
         .iter()
-        .filter_map(|(k, (sec, t))| exited.get(sec).map(|e| (k.clone(), (*t as f64 - *e as f64) * 1e-6)))
+        .filter_map(|(k, (sec, t))| {
+            exited
+                .get(sec)
+                .map(|e| (k.clone(), (*t as f64 - *e as f64) * 1e-6))
+        })
         .collect();
     let mut lead_ms: Vec<f64> = first
         .values()

@@ -386,10 +386,11 @@ impl Monitor {
             self.new_job(vec![p]);
             return;
         };
+        // (No stream known, as when passages come without their chunks: wait.)
         let expected = self
             .axle_box_streams
             .get(&p.sensor.wheelset)
-            .map_or(1, |s| s.len());
+            .map_or(usize::MAX, |s| s.len());
         let i = match self.waiting.iter().position(|(k, _, _)| *k == key) {
             Some(i) => {
                 self.waiting[i].2.push(p);

@@ -74,6 +74,32 @@ fn siblings_are_dispatched_together() {
     assert!(m.poll_job().is_none() && m.waiting.is_empty());
 }
 
+/// A group with a passage of every axle-box stream seen on its wheelset goes at once (the
+/// node's alert latency), a group still missing one waits.
+#[test]
+fn a_complete_sibling_group_goes_at_once() {
+    let mut m = demo_monitor();
+    let s = 1_000_000_000;
+    for (w, id) in [(1u16, "l"), (1, "r"), (2, "l2"), (2, "r2")] {
+        m.axle_box_streams
+            .entry(w)
+            .or_default()
+            .insert((id.to_string(), 0));
+    }
+    m.dispatch(finished(1, "l", 1, false, 5 * s));
+    m.dispatch(finished(1, "l2", 2, false, 5 * s));
+    assert!(m.poll_job().is_none(), "half groups wait");
+    m.dispatch(finished(1, "r", 1, false, 5 * s + 100));
+    assert_eq!(
+        ids(m.poll_job().unwrap()),
+        ["l", "r"],
+        "before its wait is over"
+    );
+    assert!(m.poll_job().is_none(), "wheelset 2 still waits for r2");
+    m.release(5 * s + m.opts.sibling_wait_ns);
+    assert_eq!(ids(m.poll_job().unwrap()), ["l2"]);
+}
+
 /// Results are taken in the order the jobs were handed out, whichever comes back first: a
 /// later job's result waits for the earlier one's.
 #[test]
