@@ -12,34 +12,6 @@ use std::process::ExitCode;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// mimalloc's `mi_option_purge_delay` (mimalloc.h v2, `mi_option_e`; the -sys crate gives no
-/// constant for it).
-const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
-
-/// Memory freed is returned to the system after this many ms (mimalloc's default: 10). A
-/// replay frees and takes again multi-megabyte buffers at a faster pace than that; returned,
-/// each came back as fresh pages to be faulted in and zeroed (the three-minute benchmark bag:
-/// 784 page faults instead of 520, replay CPU ≈ 2–3 % more; the same peak RSS). A long-running
-/// process still gives memory back: a second after it is freed, ten for memory of mimalloc's
-/// arenas (`arena_purge_mult`).
-const PURGE_DELAY_MS: libc::c_long = 1000;
-
-/// Sets the allocator's options; called first in `main`, before any thread is started
-/// (`mi_option_set` is not thread-safe). A delay the user set in the environment
-/// (`MIMALLOC_PURGE_DELAY`, or its old name `MIMALLOC_RESET_DELAY`) is left as it is.
-#[allow(unsafe_code)]
-fn configure_allocator() {
-    if ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"]
-        .iter()
-        .any(|v| std::env::var_os(v).is_some())
-    {
-        return;
-    }
-    // SAFETY: a plain setter of mimalloc's option table, called while the process has one
-    // thread; the option index is that of mimalloc.h v2 (checked by a test).
-    unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, PURGE_DELAY_MS) };
-}
-
 #[derive(Parser)]
 #[command(name = "corrmon", version, about = "On-track rail corrugation monitor")]
 struct Cli {
@@ -227,7 +199,6 @@ fn load_libs(dir: Option<&std::path::Path>) -> Result<corrmon::config::Libraries
 }
 
 fn main() -> ExitCode {
-    configure_allocator();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
@@ -564,26 +535,6 @@ fn one_line_usage_error(rendered: &str) -> String {
 mod tests {
     use super::*;
 
-    /// The purge-delay option index lies between the two neighbours the -sys crate names, and
-    /// holds mimalloc's documented default for it (10 ms) in a process that has not set it
-    /// (the test harness does not run `main`; unless MIMALLOC_PURGE_DELAY is set).
-    #[test]
-    #[allow(unsafe_code)]
-    fn purge_delay_option_index_is_mimallocs() {
-        assert_eq!(
-            libmimalloc_sys::mi_option_eager_commit_delay + 1,
-            MI_OPTION_PURGE_DELAY
-        );
-        assert_eq!(
-            libmimalloc_sys::mi_option_use_numa_nodes - 1,
-            MI_OPTION_PURGE_DELAY
-        );
-        if std::env::var_os("MIMALLOC_PURGE_DELAY").is_none() {
-            // SAFETY: a plain getter of mimalloc's option table.
-            let v = unsafe { libmimalloc_sys::mi_option_get(MI_OPTION_PURGE_DELAY) };
-            assert_eq!(v, 10);
-        }
-    }
     fn err_line(args: &[&str]) -> String {
         let Err(e) = Cli::try_parse_from(args) else {
             panic!("{args:?} parsed");

@@ -11,7 +11,7 @@
 use std::path::PathBuf;
 
 /// The only files that may contain `unsafe` (ARCHITECTURE.md lists the same ones).
-const UNSAFE_ALLOWED: &[&str] = &["src/dsp/simd.rs", "src/main.rs"];
+const UNSAFE_ALLOWED: &[&str] = &["src/dsp/simd.rs"];
 
 /// The longest a source file under `src/` may be, in lines (all lines counted).
 const MAX_LINES: usize = 1000;
@@ -477,8 +477,7 @@ mod checks {
                 ("src/lib.rs", LIB.to_string()),
                 (
                     "src/main.rs",
-                    "//! The binary.\n\nfn main() {\n    unsafe { f() };\n    \
-                     std::process::exit(2);\n}\n"
+                    "//! The binary.\n\nfn main() {\n    std::process::exit(2);\n}\n"
                         .to_string(),
                 ),
                 (
