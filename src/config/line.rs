@@ -143,6 +143,25 @@ struct RawLine {
     #[serde(default)]
     friction_coefficient: Option<f64>,
     sections: Vec<RawSection>,
+    /// Optional plan position of the line (contract §4), for map outputs.
+    #[serde(default)]
+    coordinates: Option<Vec<RawCoordinate>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCoordinate {
+    chainage_m: f64,
+    lon: f64,
+    lat: f64,
+}
+
+/// A point of the line's plan position: WGS84 longitude and latitude (degrees) at a chainage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coordinate {
+    pub chainage_m: f64,
+    pub lon: f64,
+    pub lat: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -286,6 +305,9 @@ pub struct Line {
     pub friction_coefficient: Option<f64>,
     /// Sorted by chainage, non-overlapping.
     pub sections: Vec<Section>,
+    /// The line's plan position (`coordinates:`), strictly increasing in chainage; empty when
+    /// the file gives none (map outputs then fall back to a linear reference by chainage).
+    pub coordinates: Vec<Coordinate>,
 }
 
 impl Line {
@@ -495,13 +517,52 @@ impl Line {
                 saturation_given,
             });
         }
+        let coordinates = match raw.coordinates {
+            None => Vec::new(),
+            Some(points) => check_coordinates(file, points)?,
+        };
         Ok(Line {
             line_id: raw.line_id,
             vehicle_key,
             vehicle,
             friction_coefficient: raw.friction_coefficient,
             sections,
+            coordinates,
         })
+    }
+
+    /// (lon, lat) at `chainage_m`, linearly interpolated between the neighbouring points of
+    /// `coordinates` (points a few hundred metres apart make the error of interpolating in
+    /// degrees negligible beside a GNSS fix); `None` without coordinates or outside their range.
+    pub fn position_at(&self, chainage_m: f64) -> Option<(f64, f64)> {
+        let c = &self.coordinates;
+        let (first, last) = (c.first()?, c.last()?);
+        if !(first.chainage_m..=last.chainage_m).contains(&chainage_m) {
+            return None;
+        }
+        let i = c
+            .partition_point(|p| p.chainage_m <= chainage_m)
+            .clamp(1, c.len() - 1);
+        let (a, b) = (c[i - 1], c[i]);
+        let t = (chainage_m - a.chainage_m) / (b.chainage_m - a.chainage_m);
+        Some((a.lon + t * (b.lon - a.lon), a.lat + t * (b.lat - a.lat)))
+    }
+
+    /// The plan path from `start_m` to `end_m` (e.g. a section): the interpolated end points and
+    /// every coordinate point between them, as (lon, lat); `None` unless both ends lie within
+    /// the coordinates' range.
+    pub fn path_between(&self, start_m: f64, end_m: f64) -> Option<Vec<(f64, f64)>> {
+        let a = self.position_at(start_m)?;
+        let b = self.position_at(end_m)?;
+        let mut path = vec![a];
+        path.extend(
+            self.coordinates
+                .iter()
+                .filter(|p| p.chainage_m > start_m && p.chainage_m < end_m)
+                .map(|p| (p.lon, p.lat)),
+        );
+        path.push(b);
+        Some(path)
     }
 
     /// The section containing `chainage_m`, by binary search.
@@ -513,6 +574,45 @@ impl Line {
         let s = &self.sections[i - 1];
         s.contains(chainage_m).then_some(i - 1)
     }
+}
+
+fn check_coordinates(file: &str, points: Vec<RawCoordinate>) -> Result<Vec<Coordinate>> {
+    if points.len() < 2 {
+        return Err(ConfigError::new(
+            file,
+            "coordinates",
+            format!("must list at least two points, got {}", points.len()),
+        ));
+    }
+    let mut out: Vec<Coordinate> = Vec::with_capacity(points.len());
+    for (i, p) in points.into_iter().enumerate() {
+        let key = |k: &str| format!("coordinates[{i}].{k}");
+        if !(p.lon.is_finite() && (-180.0..=180.0).contains(&p.lon)) {
+            let m = format!(
+                "must be a WGS84 longitude in -180..180 degrees, got {}",
+                p.lon
+            );
+            return Err(ConfigError::new(file, key("lon"), m));
+        }
+        if !(p.lat.is_finite() && (-90.0..=90.0).contains(&p.lat)) {
+            let m = format!("must be a WGS84 latitude in -90..90 degrees, got {}", p.lat);
+            return Err(ConfigError::new(file, key("lat"), m));
+        }
+        let prev = out.last().map_or(f64::NEG_INFINITY, |q| q.chainage_m);
+        if !(p.chainage_m.is_finite() && p.chainage_m > prev) {
+            let m = format!(
+                "must be finite and greater than the previous point's ({prev} m), got {}",
+                p.chainage_m
+            );
+            return Err(ConfigError::new(file, key("chainage_m"), m));
+        }
+        out.push(Coordinate {
+            chainage_m: p.chainage_m,
+            lon: p.lon,
+            lat: p.lat,
+        });
+    }
+    Ok(out)
 }
 
 fn check_friction(file: &str, key: &str, mu: f64) -> Result<()> {

@@ -220,6 +220,58 @@ mod tests {
     }
 
     #[test]
+    fn coordinates_interpolate_linearly_and_cover_only_their_range() {
+        let text = format!(
+            "{GOOD}coordinates:\n  - {{chainage_m: 0, lon: 120.0, lat: 31.0}}\n  \
+             - {{chainage_m: 100, lon: 120.001, lat: 31.0}}\n  \
+             - {{chainage_m: 300, lon: 120.001, lat: 31.002}}\n"
+        );
+        let line = Line::parse("l.yaml", &text, &libs()).unwrap();
+        assert_eq!(line.coordinates.len(), 3);
+        let (lon, lat) = line.position_at(50.0).unwrap();
+        assert!((lon - 120.0005).abs() < 1e-12 && (lat - 31.0).abs() < 1e-12);
+        let (lon, lat) = line.position_at(250.0).unwrap();
+        assert!((lon - 120.001).abs() < 1e-12 && (lat - 31.0015).abs() < 1e-12);
+        assert_eq!(line.position_at(300.0), Some((120.001, 31.002)));
+        assert_eq!(line.position_at(300.5), None);
+        assert_eq!(line.position_at(-0.1), None);
+        // Section B (100..300): its ends and the one point between them (none strictly inside).
+        assert_eq!(
+            line.path_between(100.0, 300.0).unwrap(),
+            vec![(120.001, 31.0), (120.001, 31.002)]
+        );
+        assert_eq!(line.path_between(50.0, 200.0).unwrap().len(), 3);
+        assert!(Line::parse("l.yaml", GOOD, &libs())
+            .unwrap()
+            .coordinates
+            .is_empty());
+    }
+
+    #[test]
+    fn bad_coordinates_name_the_point_and_the_expectation() {
+        let bad = |pts: &str| {
+            let text = format!("{GOOD}coordinates: {pts}\n");
+            Line::parse("l.yaml", &text, &libs())
+                .unwrap_err()
+                .to_string()
+        };
+        let one = bad("[{chainage_m: 0, lon: 1, lat: 2}]");
+        assert!(
+            one.contains("coordinates") && one.contains("at least two"),
+            "{one}"
+        );
+        let lat = bad("[{chainage_m: 0, lon: 1, lat: 2}, {chainage_m: 5, lon: 1, lat: 95}]");
+        assert!(
+            lat.contains("coordinates[1].lat") && lat.contains("-90..90"),
+            "{lat}"
+        );
+        let order = bad("[{chainage_m: 10, lon: 1, lat: 2}, {chainage_m: 10, lon: 1, lat: 2}]");
+        assert!(order.contains("coordinates[1].chainage_m"), "{order}");
+        let key = bad("[{chainage_m: 0, lon: 1, lat: 2, alt: 3}, {chainage_m: 5, lon: 1, lat: 2}]");
+        assert!(key.contains("alt"), "{key}");
+    }
+
+    #[test]
     fn derived_saturation_follows_the_radius_thresholds() {
         let c = |r| Geometry::Curve {
             radius_m: r,
