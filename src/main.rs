@@ -80,6 +80,12 @@ enum Command {
         /// Do not write DIR/run.mcap (benchmarks).
         #[arg(long)]
         no_record: bool,
+        /// Ceiling of what one length declared in the bag (a chunk, compressed or not; a
+        /// record) may bring into memory at once, in MiB; a chunk above it is reported and
+        /// skipped.
+        #[arg(long, default_value_t = corrmon::ingest::DEFAULT_MAX_RECORD_BYTES >> 20,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_record_mb: u64,
         /// FE mode matching: `auto` computes (or loads from the cache) the sections' mode
         /// tables at start; `off` skips it (matched_mode stays null).
         #[arg(long, value_enum, default_value_t = ModesSwitch::Auto)]
@@ -225,6 +231,7 @@ fn main() -> ExitCode {
             position_topic,
             quiet,
             no_record,
+            max_record_mb,
             modes,
             damping,
             cache,
@@ -257,6 +264,7 @@ fn main() -> ExitCode {
                 record: !no_record,
                 modes,
                 monitor: Default::default(),
+                max_record_bytes: max_record_mb.saturating_mul(1 << 20),
             };
             match replay::replay(&opts) {
                 Ok(outcome) => {

@@ -385,6 +385,21 @@ impl McapFile {
         }
     }
 
+    /// A chunk that declares more bytes than the ceiling is reported and skipped (its record
+    /// length is intact, so reading resumes at the next record).
+    fn skip_oversized(&mut self, offset: u64, start: u64, what: &str, n: u64, max: u64) {
+        self.note_chunk_found(offset);
+        self.errors.push_back(IngestError::BadChunk {
+            path: self.path.clone(),
+            offset,
+            start: Secs(start),
+            detail: format!(
+                "declares {n} bytes {what}, more than the limit of {max} bytes read into memory \
+                 at once (--max-record-mb); chunk skipped"
+            ),
+        });
+    }
+
     fn note_chunk_found(&mut self, offset: u64) {
         let Some(table) = self.index.as_mut() else {
             return;
@@ -403,13 +418,27 @@ impl McapFile {
     }
 
     fn read_chunk(&mut self, ctx: &mut Ctx, offset: u64, prefix: &[u8; 9], body_len: u64) {
+        let limit = ctx.max_record_bytes;
+        if body_len > limit {
+            // Not read into memory: its start time (the first field), then past it.
+            let mut head = [0u8; 8];
+            let start = match self.file.read_exact(&mut head) {
+                Ok(()) => u64::from_le_bytes(head),
+                Err(e) => return self.read_error(offset, e),
+            };
+            if let Err(e) = self.file.seek_relative(body_len as i64 - 8) {
+                return self.read_error(offset, e);
+            }
+            return self.skip_oversized(offset, start, "long", body_len, limit);
+        }
         let total = (PREFIX + body_len) as usize;
         let mut reader = self.chunk_reader.take().unwrap_or_else(|| {
             LinearReader::new_with_options(
                 LinearReaderOptions::default()
                     .with_skip_start_magic(true)
                     .with_skip_end_magic(true)
-                    .with_prevalidate_chunk_crcs(true),
+                    .with_prevalidate_chunk_crcs(true)
+                    .with_record_length_limit(limit as usize),
             )
         });
         let buf = reader.insert(total);
@@ -417,12 +446,17 @@ impl McapFile {
         if let Err(e) = self.file.read_exact(&mut buf[PREFIX as usize..total]) {
             return self.read_error(offset, e);
         }
-        // Message start time: the first field of the chunk header.
-        let start = if body_len >= 8 {
-            u64::from_le_bytes(buf[9..17].try_into().expect("8 bytes"))
-        } else {
-            0
+        let field = |at: usize| {
+            (body_len as usize >= at + 8)
+                .then(|| u64::from_le_bytes(buf[9 + at..17 + at].try_into().expect("8 bytes")))
         };
+        // Message start time: the first field of the chunk header; the uncompressed size the
+        // third, which the reader allocates before decompressing: bounded first.
+        let start = field(0).unwrap_or(0);
+        if let Some(size) = field(16).filter(|&n| n > limit) {
+            self.chunk_reader = None;
+            return self.skip_oversized(offset, start, "uncompressed", size, limit);
+        }
         reader.notify_read(total);
         self.note_chunk_found(offset);
         self.raise_release(start.min(self.index_min_from(offset)));

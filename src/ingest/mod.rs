@@ -282,7 +282,15 @@ pub(crate) struct Ctx {
     warnings: Vec<String>,
     /// Where the messages' `raw` buffers come from.
     pool: BufferPool,
+    /// Ceiling of any length a file declares for what is read into memory at once (a chunk
+    /// compressed or decompressed, a record): checked before the allocation.
+    pub max_record_bytes: u64,
 }
+
+/// Default of [`BagReader::set_max_record_bytes`]: 256 MiB, far above any chunk a recorder
+/// writes (rosbag2's MCAP plugin closes chunks at 768 KiB, corrmon's at 4 MiB) and below what
+/// a train computer can spare.
+pub const DEFAULT_MAX_RECORD_BYTES: u64 = 256 << 20;
 
 impl Ctx {
     pub(crate) fn kind_of(&self, topic: &str) -> Option<Kind> {
@@ -423,6 +431,7 @@ pub fn open_bag(path: &Path, topics: &Topics) -> Result<BagReader> {
         warned_topics: HashSet::new(),
         warnings: Vec::new(),
         pool: BufferPool::default(),
+        max_record_bytes: DEFAULT_MAX_RECORD_BYTES,
     };
     let mut reader = BagReader {
         ctx,
@@ -457,6 +466,12 @@ pub fn open_bag(path: &Path, topics: &Topics) -> Result<BagReader> {
 }
 
 impl BagReader {
+    /// Sets the ceiling of what one declared length may bring into memory at once (default
+    /// [`DEFAULT_MAX_RECORD_BYTES`]); a chunk or record above it is reported and skipped.
+    pub fn set_max_record_bytes(&mut self, bytes: u64) {
+        self.ctx.max_record_bytes = bytes;
+    }
+
     /// The next message or error; `None` at the end of the bag.
     pub fn next_item(&mut self) -> Option<Result<Received>> {
         loop {

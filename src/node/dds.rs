@@ -136,6 +136,21 @@ pub fn subscription<T: RosMessage + 'static>(
         .map_err(|e| dds_err(format!("cannot subscribe to {name}"), e))
 }
 
+/// Hands each sample of `sub` as it arrives (or the error of one that could not be taken) to
+/// `take`, until `take` returns false or the subscription's stream ends.
+pub async fn for_each_sample<T: RosMessage + 'static>(
+    sub: std::sync::Arc<ros2_client::Subscription<T>>,
+    mut take: impl FnMut(Result<T, String>) -> bool,
+) {
+    use futures::StreamExt;
+    let mut samples = std::pin::pin!(sub.async_stream());
+    while let Some(r) = samples.next().await {
+        if !take(r.map(|(m, _info)| m).map_err(|e| e.to_string())) {
+            break;
+        }
+    }
+}
+
 /// A publisher on `topic` (type `T`) with `qos`.
 pub fn publisher<T: RosMessage>(
     node: &mut Node,

@@ -39,7 +39,6 @@ use crate::msg::{
 };
 use crate::record::rotate::{RotateOptions, RotatingRecorder};
 use crate::workers::Workers;
-use futures::StreamExt;
 use health::Health;
 use params::{InputQos, NodeParams};
 use std::path::PathBuf;
@@ -258,6 +257,28 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
     Ok(summary)
 }
 
+/// What an input subscription does with each sample (or its decoding error): stamps it with
+/// its receive time, notes the time of the last input, sends it to the monitor thread; false
+/// once that thread is gone.
+fn forwarder<M>(
+    topic: &str,
+    tx: &mpsc::Sender<In>,
+    last_input: &Arc<Mutex<Option<tokio::time::Instant>>>,
+    wrap: fn(u64, M) -> In,
+) -> impl FnMut(Result<M, String>) -> bool {
+    let (topic, tx, last_input) = (topic.to_string(), tx.clone(), last_input.clone());
+    move |r| {
+        let msg = match r {
+            Ok(m) => wrap(now_ns(), m),
+            Err(e) => In::Garbage(topic.clone(), e),
+        };
+        if let Ok(mut l) = last_input.lock() {
+            *l = Some(tokio::time::Instant::now());
+        }
+        tx.send(msg).is_ok()
+    }
+}
+
 /// The DDS side: subscriptions, publishers, the spinner; returns at shutdown once the
 /// monitor's last outputs are published.
 async fn dds_main(
@@ -292,44 +313,14 @@ async fn dds_main(
     let last_input = Arc::new(Mutex::new(None::<tokio::time::Instant>));
     let accel_sub = Arc::new(accel_sub);
     let pos_sub = Arc::new(pos_sub);
-    let receive =
-        |sub_topic: String,
-         tx: mpsc::Sender<In>,
-         last: Arc<Mutex<Option<tokio::time::Instant>>>| { (sub_topic, tx, last) };
-    let (at, atx, alast) = receive(p.topics.accel.clone(), in_tx.clone(), last_input.clone());
-    let a = accel_sub.clone();
-    let accel_task = tokio::spawn(async move {
-        let mut s = std::pin::pin!(a.async_stream());
-        while let Some(r) = s.next().await {
-            let msg = match r {
-                Ok((c, _info)) => In::Accel(now_ns(), c),
-                Err(e) => In::Garbage(at.clone(), e.to_string()),
-            };
-            if let Ok(mut l) = alast.lock() {
-                *l = Some(tokio::time::Instant::now());
-            }
-            if atx.send(msg).is_err() {
-                break;
-            }
-        }
-    });
-    let (pt, ptx, plast) = receive(p.topics.position.clone(), in_tx.clone(), last_input.clone());
-    let ps = pos_sub.clone();
-    let pos_task = tokio::spawn(async move {
-        let mut s = std::pin::pin!(ps.async_stream());
-        while let Some(r) = s.next().await {
-            let msg = match r {
-                Ok((f, _info)) => In::Position(now_ns(), f),
-                Err(e) => In::Garbage(pt.clone(), e.to_string()),
-            };
-            if let Ok(mut l) = plast.lock() {
-                *l = Some(tokio::time::Instant::now());
-            }
-            if ptx.send(msg).is_err() {
-                break;
-            }
-        }
-    });
+    let accel_task = tokio::spawn(dds::for_each_sample(
+        accel_sub.clone(),
+        forwarder(&p.topics.accel, &in_tx, &last_input, In::Accel),
+    ));
+    let pos_task = tokio::spawn(dds::for_each_sample(
+        pos_sub.clone(),
+        forwarder(&p.topics.position, &in_tx, &last_input, In::Position),
+    ));
     log::info!(
         "corrmon: node {} up on DDS domain {}: {} + {} -> {}, {}, {}",
         node.fully_qualified_name(),

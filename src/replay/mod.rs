@@ -70,6 +70,9 @@ pub struct ReplayOptions {
     /// cache at start and matched by the judge; None switches mode matching off.
     pub modes: Option<crate::modes::ModesOptions>,
     pub monitor: MonitorOptions,
+    /// Ceiling of what one length declared in the bag may bring into memory at once
+    /// ([`ingest::DEFAULT_MAX_RECORD_BYTES`] unless the user says otherwise).
+    pub max_record_bytes: u64,
 }
 
 /// What a replay produced (the monitor's final state and the run's lines).
@@ -113,7 +116,7 @@ impl Reading {
     /// Opens `bag` and reads it on a new thread, up to eight batches ahead of the consumer.
     /// It starts before the configuration is parsed, so that the bag is opened and the first
     /// batches read meanwhile (a bad configuration still ends the run first).
-    fn start(bag: PathBuf, topics: Topics, pool: BufferPool) -> Reading {
+    fn start(bag: PathBuf, topics: Topics, pool: BufferPool, max_record_bytes: u64) -> Reading {
         let (item_tx, items) = mpsc::sync_channel::<Vec<ReadItem>>(8);
         let (opened_tx, opened) = mpsc::channel();
         let thread = std::thread::spawn(move || {
@@ -124,6 +127,7 @@ impl Reading {
                     return;
                 }
             };
+            reader.set_max_record_bytes(max_record_bytes);
             reader.use_pool(pool);
             if opened_tx.send(Ok(reader.bytes_total())).is_err() {
                 return;
@@ -255,7 +259,12 @@ fn record_thread(
 /// Runs the replay. Lines of warnings and input errors go to stderr as they happen.
 pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     let pool = BufferPool::new();
-    let mut reading = Reading::start(opts.bag.clone(), opts.topics.clone(), pool.clone());
+    let mut reading = Reading::start(
+        opts.bag.clone(),
+        opts.topics.clone(),
+        pool.clone(),
+        opts.max_record_bytes,
+    );
     let libs = &opts.libs;
     let line = Line::load(&opts.line, libs)?;
     if opts.modes.is_some() {

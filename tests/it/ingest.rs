@@ -512,6 +512,84 @@ fn chunk_header_sizes_that_disagree_with_the_record_lose_only_that_chunk() {
     }
 }
 
+/// A hostile uncompressed size (2^40, 2^63 − 1: an allocation the machine cannot make, an
+/// overflow) is refused before anything is allocated: that chunk is reported with the declared
+/// size and the ceiling, every other chunk is delivered, nothing panics or aborts.
+#[test]
+fn hostile_uncompressed_size_is_refused_before_allocation() {
+    let uncompressed_size_at = 9 + 16;
+    for size in [1u64 << 40, (1u64 << 63) - 1, u64::MAX] {
+        let (read, _, _) = damaged_chunk("hostile.mcap", |bytes, index| {
+            let at = index.chunk_start_offset as usize + uncompressed_size_at;
+            bytes[at..at + 8].copy_from_slice(&size.to_le_bytes());
+        });
+        let text = read.errors[0].to_string();
+        assert!(
+            text.contains(&format!("declares {size} bytes uncompressed"))
+                && text.contains(&format!(
+                    "limit of {} bytes",
+                    corrmon::ingest::DEFAULT_MAX_RECORD_BYTES
+                )),
+            "{text}"
+        );
+    }
+}
+
+/// With a ceiling below the chunks' record lengths, each chunk is reported at its own offset
+/// with what it declares over the ceiling (so the reader stepped over each record it did not
+/// read and found the next one where it starts) and nothing else goes wrong.
+#[test]
+fn chunks_longer_than_the_ceiling_are_skipped_each_at_its_offset() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big_chunks.mcap");
+    record_in_order(&path, 300, 2000, 5);
+    let chunks = chunk_contents(&std::fs::read(&path).unwrap());
+    let smallest = chunks.iter().map(|(c, _)| c.chunk_length).min().unwrap();
+    let mut reader = open_bag(&path, &Topics::default()).unwrap();
+    reader.set_max_record_bytes(smallest - 1);
+    let mut errors = Vec::new();
+    while let Some(item) = reader.next_item() {
+        match item {
+            Ok(r) => panic!(
+                "a message of a refused chunk delivered at {}",
+                r.log_time_ns
+            ),
+            Err(e) => errors.push(one_line(&e)),
+        }
+    }
+    let limit = smallest - 1;
+    // The record (index length less opcode and length prefix) when it is over the ceiling,
+    // else the uncompressed size it declares (compressed data are smaller than that).
+    let expected: Vec<(String, String)> = chunks
+        .iter()
+        .map(|(c, _)| {
+            let body = c.chunk_length - 9;
+            let what = if body > limit {
+                format!("declares {body} bytes long, more than the limit of {limit} bytes")
+            } else {
+                assert!(c.uncompressed_size > limit);
+                let n = c.uncompressed_size;
+                format!("declares {n} bytes uncompressed, more than the limit of {limit} bytes")
+            };
+            let place = format!(
+                "{}: chunk at offset {} (log time {}.",
+                path.display(),
+                c.chunk_start_offset,
+                c.message_start_time / 1_000_000_000
+            );
+            (place, what)
+        })
+        .collect();
+    assert_eq!(errors.len(), expected.len(), "{errors:?}");
+    assert!(
+        errors.iter().any(|e| e.contains("bytes long")),
+        "{errors:?}"
+    );
+    for (e, (place, what)) in errors.iter().zip(&expected) {
+        assert!(e.starts_with(place) && e.contains(what), "{e}");
+    }
+}
+
 #[test]
 fn bad_zstd_frame_is_reported_and_skipped() {
     let (read, _, _) = damaged_chunk("zstd.mcap", |bytes, index| {

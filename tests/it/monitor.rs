@@ -38,6 +38,7 @@ fn replay_of(bag: &Path, line: &Path, out: &Path) -> ReplayOutcome {
         record: false,
         modes: None,
         monitor: Default::default(),
+        max_record_bytes: corrmon::ingest::DEFAULT_MAX_RECORD_BYTES,
     })
     .unwrap()
 }

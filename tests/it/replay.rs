@@ -55,6 +55,7 @@ fn replay(bag: &Path, line: &Path, out: &Path) -> pipeline::ReplayOutcome {
         record: true,
         modes: None,
         monitor: Default::default(),
+        max_record_bytes: corrmon::ingest::DEFAULT_MAX_RECORD_BYTES,
     };
     pipeline::replay(&opts).unwrap()
 }
