@@ -128,6 +128,10 @@ pub(crate) struct McapFile {
     last_log_time: Option<u64>,
     last_delivered: Option<u64>,
     warned_order: bool,
+    /// Bytes of the messages in the reorder buffer (their CDR; the decoded frame is about as
+    /// large), bounded by the bag's ceiling: beyond it the earliest is delivered anyway.
+    held_bytes: u64,
+    warned_full: bool,
     scratch: Vec<u8>,
     /// The chunk reader of the last chunk that ended cleanly, reused for the next (its
     /// buffers then need no fresh, zero-filled memory per chunk).
@@ -188,6 +192,8 @@ impl McapFile {
             last_log_time: None,
             last_delivered: None,
             warned_order: false,
+            held_bytes: 0,
+            warned_full: false,
             scratch: Vec::new(),
             chunk_reader: None,
         };
@@ -212,6 +218,21 @@ impl McapFile {
                     return self.deliver(ctx);
                 }
             }
+            if self.held_bytes > ctx.max_record_bytes {
+                if !self.warned_full {
+                    self.warned_full = true;
+                    ctx.warn(format!(
+                        "{}: the reorder buffer reached its bound ({} bytes, --max-record-mb) \
+                         at offset {}: messages are delivered before the chunk index says no \
+                         earlier one can follow (a chunk that claims an early start time is far \
+                         behind in the file)",
+                        self.path.display(),
+                        ctx.max_record_bytes,
+                        self.pos
+                    ));
+                }
+                return self.deliver(ctx);
+            }
             if let Some(e) = self.errors.pop_front() {
                 return Some(Err(e));
             }
@@ -227,6 +248,7 @@ impl McapFile {
 
     fn deliver(&mut self, ctx: &mut Ctx) -> Option<Result<Received>> {
         let Reverse(held) = self.heap.pop()?;
+        self.held_bytes -= held.item.raw.len() as u64;
         if let Some(last) = self.last_delivered {
             if held.log_time < last && !self.warned_order {
                 self.warned_order = true;
@@ -642,6 +664,7 @@ impl McapFile {
             raw: ctx.raw_copy(cdr),
         };
         self.seq += 1;
+        self.held_bytes += item.raw.len() as u64;
         self.heap.push(Reverse(Held {
             log_time,
             seq: self.seq,

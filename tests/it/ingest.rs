@@ -590,6 +590,54 @@ fn chunks_longer_than_the_ceiling_are_skipped_each_at_its_offset() {
     }
 }
 
+/// The summary's chunk index of the last chunk claims it starts before every other message:
+/// an exact reorder would hold the whole bag until that chunk is read. The reorder buffer is
+/// bounded instead: past the bag's ceiling the earliest messages go out (a warning says so),
+/// and every message is still delivered exactly once, in log-time order here (the claim was
+/// false).
+#[test]
+fn reorder_buffer_is_bounded_when_a_late_chunk_claims_an_early_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("early_claim.mcap");
+    let written = record_in_order(&path, 300, 2000, 5);
+    let mut bytes = std::fs::read(&path).unwrap();
+    let chunks = chunk_contents(&bytes);
+    let (last, _) = chunks.last().unwrap();
+    // The last chunk index record: opcode, length, then start, end and the chunk's offset.
+    let mut key = Vec::new();
+    key.extend_from_slice(&last.message_start_time.to_le_bytes());
+    key.extend_from_slice(&last.message_end_time.to_le_bytes());
+    key.extend_from_slice(&last.chunk_start_offset.to_le_bytes());
+    let at = bytes
+        .windows(key.len())
+        .rposition(|w| w == key.as_slice())
+        .unwrap();
+    assert_eq!(bytes[at - 9], 0x08, "a chunk index record");
+    bytes[at..at + 8].copy_from_slice(&(T0 - 1).to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    // A ceiling that every chunk fits, a small part of the bag.
+    let largest = chunks
+        .iter()
+        .map(|(c, _)| c.uncompressed_size)
+        .max()
+        .unwrap();
+    assert!(largest * 3 < bytes.len() as u64 * 2);
+    let mut reader = open_bag(&path, &Topics::default()).unwrap();
+    reader.set_max_record_bytes(largest);
+    let mut items = Vec::new();
+    while let Some(item) = reader.next_item() {
+        items.push(item.unwrap());
+    }
+    let warnings = reader.take_warnings();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("reorder buffer reached its bound")),
+        "{warnings:?}"
+    );
+    assert_eq!(as_written(&items), sorted(written));
+}
+
 #[test]
 fn bad_zstd_frame_is_reported_and_skipped() {
     let (read, _, _) = damaged_chunk("zstd.mcap", |bytes, index| {
