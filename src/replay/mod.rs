@@ -11,6 +11,7 @@
 //! come from it and the workers give them back.
 
 pub mod outputs;
+pub mod throttle;
 
 use crate::buffers::BufferPool;
 use crate::config::{ConfigError, Libraries, Line};
@@ -304,7 +305,12 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         None
     };
     let bar = outputs::progress_bar(opts.progress, bytes_total);
-    let print = |s: &str| bar.suspend(|| eprintln!("{s}"));
+    let throttle = std::cell::RefCell::new(throttle::Throttle::new(throttle::FIRST_OF_A_KIND));
+    let print = |s: &str| {
+        if let Some(line) = throttle.borrow_mut().admit(s) {
+            bar.suspend(|| eprintln!("{line}"));
+        }
+    };
 
     let mut monitor = Monitor::new(MonitorSetup {
         line: line.clone(),
@@ -458,6 +464,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         }
     });
     bar.finish_and_clear();
+    for line in throttle.borrow().summary() {
+        eprintln!("{line}");
+    }
     outcome.sections = monitor.records();
     outcome.alerts = monitor.alerts();
     outcome.withdrawals = monitor.withdrawals().to_vec();
