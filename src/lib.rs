@@ -37,6 +37,8 @@ pub mod workers;
 
 pub mod record;
 
+pub mod report;
+
 pub mod replay;
 
 pub mod node;

@@ -84,6 +84,10 @@ pub struct ReplayOutcome {
     pub input_errors: Vec<String>,
     pub warnings: Vec<String>,
     pub messages_read: u64,
+    /// First and last receive (log) time of the inputs read (ns).
+    pub receive_span_ns: Option<(u64, u64)>,
+    /// The spectra of the run, reduced for the report's plots.
+    pub spectra: crate::report::SpectrumStore,
 }
 
 /// Items per batch sent from the reading thread.
@@ -333,7 +337,12 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                     // Written after the inputs, in the order decided: where they would fall
                     // among the inputs depends on when the workers finished, and the file
                     // must not.
-                    Event::Spectrum(m) if recording => decided.push(ToRecord::Spectrum(m)),
+                    Event::Spectrum(m) => {
+                        outcome.spectra.keep(&m);
+                        if recording {
+                            decided.push(ToRecord::Spectrum(m));
+                        }
+                    }
                     Event::Alert(a) if recording => decided.push(ToRecord::Alert(a)),
                     _ => {}
                 }
@@ -348,6 +357,11 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                 match read.item {
                     Some(Ok(r)) => {
                         outcome.messages_read += 1;
+                        let t = r.log_time_ns;
+                        outcome.receive_span_ns = Some(match outcome.receive_span_ns {
+                            Some((a, b)) => (a.min(t), b.max(t)),
+                            None => (t, t),
+                        });
                         let accel = matches!(r.frame, Frame::Accel(_));
                         let input = match r.frame {
                             Frame::Accel(c) => Input::Accel(c),

@@ -1,5 +1,5 @@
 //! The replay's output files and text: `sections.jsonl`, `alerts.jsonl`, `modes.json`,
-//! `report.md`, the summary table on stdout, the progress bar.
+//! `report.md`, `report.html` (rendered by [`crate::report`]), the summary table on stdout, the progress bar.
 //!
 //! Role: sink (file I/O). Writing into a used output directory replaces the files; a file that
 //! is a symbolic or hard link is overwritten in place, so its target gets the new output.
@@ -43,7 +43,30 @@ pub fn write_all(
     let alerts: Vec<serde_json::Value> = outcome.alerts.iter().map(alert_json).collect();
     write_jsonl(&opts.out.join("alerts.jsonl"), &alerts)?;
     let rp = opts.out.join("report.md");
-    std::fs::write(&rp, report_text(line, opts, outcome)).map_err(|e| out_err(&rp, e))
+    std::fs::write(&rp, report_text(line, opts, outcome)).map_err(|e| out_err(&rp, e))?;
+    let hp = opts.out.join("report.html");
+    let tables = line_modes.map(|lm| lm.judge_tables()).unwrap_or_default();
+    let run = crate::report::RunInfo {
+        front_end: "corrmon replay".into(),
+        source: opts.bag.display().to_string(),
+        line_file: opts.line.display().to_string(),
+        messages_read: outcome.messages_read,
+        receive_span_ns: outcome.receive_span_ns,
+        input_errors: outcome.input_errors.clone(),
+        warnings: outcome.warnings.clone(),
+        modes_on: line_modes.is_some(),
+    };
+    let page = crate::report::render_html(&crate::report::ReportInput {
+        line,
+        records: &outcome.sections,
+        alerts: &outcome.alerts,
+        withdrawals: &outcome.withdrawals,
+        signatures: &outcome.signatures,
+        mode_tables: &tables,
+        spectra: &outcome.spectra,
+        run: &run,
+    });
+    std::fs::write(&hp, page).map_err(|e| out_err(&hp, e))
 }
 
 fn write_jsonl<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), ReplayError> {
