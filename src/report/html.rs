@@ -110,11 +110,11 @@ fn peak_label(p: &PeakRecord, x: f64, unit: &str) -> String {
     format!("{x:.0} {unit} {kind}")
 }
 
-/// The largest dB of the curve within ±2 % of x (where to put a peak's marker).
+/// The largest dB of the curve within ±4 % of x (where to put a peak's marker).
 fn curve_db_near(points: &[(f64, f64)], x: f64) -> Option<f64> {
     points
         .iter()
-        .filter(|p| (p.0 - x).abs() <= 0.02 * x)
+        .filter(|p| (p.0 - x).abs() <= 0.04 * x)
         .map(|p| p.1)
         .max_by(f64::total_cmp)
 }
@@ -367,10 +367,10 @@ fn record_row(x: &SectionRecord) -> String {
     o += &opt_cell("dominant.frequency_hz", d.map(|p| p.frequency_hz), 1.0, 1, "Hz");
     o += &opt_cell("dominant.wavelength_mm", d.map(|p| p.wavelength_mm), 1.0, 1, "mm");
     o += &opt_cell("dominant.prominence_db", d.map(|p| p.prominence_db), 1.0, 1, "dB");
-    o += &text_cell(
-        "dominant.kind",
-        &d.map(|p| kind_name(&p.kind)).unwrap_or_default(),
-    );
+    o += &match d {
+        Some(p) => text_cell("dominant.kind", &kind_name(&p.kind)),
+        None => "<td data-field=\"dominant.kind\" data-value=\"null\">—</td>".to_string(),
+    };
     let m = x.matched_mode.as_ref();
     o += &opt_cell("matched_mode.frequency_hz", m.map(|m| m.frequency_hz), 1.0, 1, "Hz");
     o += &opt_cell("matched_mode.damping_ratio", m.map(|m| m.damping_ratio), 1.0, 4, "");
@@ -425,13 +425,33 @@ fn rail_block(
             })
             .collect()
     };
+    // The distance spectrum from 10 mm to 2 m: shorter is below the resampling's band,
+    // longer is the track's curvature and speed changes, not roughness.
+    let distance: Vec<(f64, f64)> = kept
+        .distance
+        .points
+        .iter()
+        .copied()
+        .filter(|p| (10.0..=2000.0).contains(&p.0))
+        .collect();
     let t_marks = marks(&kept.time.points, &|p| p.frequency_hz, "Hz");
-    let d_marks = marks(&kept.distance.points, &|p| p.wavelength_mm, "mm");
+    let d_marks = marks(&distance, &|p| p.wavelength_mm, "mm");
+    let matched = |f: f64| {
+        rec.matched_mode
+            .as_ref()
+            .is_some_and(|m| (m.frequency_hz - f).abs() < 1e-9)
+    };
+    let tag = |f: f64| if matched(f) { "matched " } else { "" };
     let t_modes: Vec<ModeLine> = unstable
         .iter()
         .map(|m| ModeLine {
             x: m.frequency_hz,
-            label: format!("mode {:.0} Hz ζ={:.4}", m.frequency_hz, m.damping_ratio),
+            label: format!(
+                "{}mode {:.0} Hz ζ={:.4}",
+                tag(m.frequency_hz),
+                m.frequency_hz,
+                m.damping_ratio
+            ),
         })
         .collect();
     let v = rec.speed_mps;
@@ -441,7 +461,8 @@ fn rail_block(
         .map(|m| ModeLine {
             x: v / m.frequency_hz * 1000.0,
             label: format!(
-                "mode {:.0} Hz → {:.0} mm at {:.1} km/h, ζ={:.4}",
+                "{}mode {:.0} Hz → {:.0} mm at {:.1} km/h, ζ={:.4}",
+                tag(m.frequency_hz),
                 m.frequency_hz,
                 v / m.frequency_hz * 1000.0,
                 v * 3.6,
@@ -488,11 +509,11 @@ fn rail_block(
         plots::spectrum_svg(
             &format!("{head}: distance spectrum"),
             "wavelength mm",
-            &kept.distance.points,
+            &distance,
             &d_marks,
             &d_modes,
         ),
-        "PSD over chainage (1 mm grid); unstable modes at λ = v / f for this passage's speed",
+        "PSD over chainage (1 mm grid), 10 mm to 2 m; unstable modes at λ = v / f for this passage's speed",
     ));
     o.push_str(&fig(
         "roughness",

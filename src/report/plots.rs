@@ -79,6 +79,16 @@ fn padded(v: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     (lo - pad * (hi - lo), hi + pad * (hi - lo))
 }
 
+/// Text to the right of `x` in the left half of a logarithmic axis, to its left beyond.
+fn anchor(x: f64, x0: f64, x1: f64) -> plotters::style::text_anchor::Pos {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let frac = (x / x0).ln() / (x1 / x0).ln().max(1e-12);
+    Pos::new(
+        if frac < 0.5 { HPos::Left } else { HPos::Right },
+        VPos::Bottom,
+    )
+}
+
 /// A PSD (x ascending, > 0) on a logarithmic x axis, its peaks marked and labelled, the
 /// mode lines drawn with their labels.
 pub fn spectrum_svg(
@@ -123,11 +133,12 @@ pub fn spectrum_svg(
                 4,
                 MODE.stroke_width(2),
             ))?;
-            let y = y1 - (0.06 + 0.07 * (i % 3) as f64) * (y1 - y0);
+            // Mode labels low in the plot, peak labels above their peaks: they do not meet.
+            let y = y0 + (0.06 + 0.07 * (i % 3) as f64) * (y1 - y0);
             chart.draw_series(std::iter::once(Text::new(
-                m.label.clone(),
+                format!(" {} ", m.label),
                 (m.x, y),
-                (FONT, 12).into_font().color(&MODE),
+                (FONT, 12).into_font().color(&MODE).pos(anchor(m.x, x0, x1)),
             )))?;
         }
         chart.draw_series(LineSeries::new(pts.iter().copied(), CURVE.stroke_width(1)))?;
@@ -142,9 +153,9 @@ pub fn spectrum_svg(
                 c.filled(),
             )))?;
             chart.draw_series(std::iter::once(Text::new(
-                p.label.clone(),
-                (p.x, p.db + 0.04 * (y1 - y0)),
-                (FONT, 12).into_font().color(&c),
+                format!(" {} ", p.label),
+                (p.x, p.db + 0.05 * (y1 - y0)),
+                (FONT, 12).into_font().color(&c).pos(anchor(p.x, x0, x1)),
             )))?;
         }
         Ok(())
