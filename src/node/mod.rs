@@ -208,6 +208,18 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
         Some(r)
     };
     let n_tables = mode_tables.iter().filter(|t| t.is_some()).count();
+    let report = sinks::ReportState {
+        line: line.clone(),
+        mode_tables: mode_tables.clone(),
+        spectra: Default::default(),
+        run: crate::report::RunInfo {
+            front_end: "corrmon run".into(),
+            source: format!("DDS topics {} and {}", p.topics.accel, p.topics.position),
+            line_file: line_path.display().to_string(),
+            modes_on: line_modes.is_some(),
+            ..Default::default()
+        },
+    };
     let monitor = Monitor::new(MonitorSetup {
         line: line.clone(),
         analysis: opts.libs.analysis.clone(),
@@ -246,6 +258,7 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
                 out_dir,
                 line_id: line.line_id.clone(),
                 last_receive_ns: resumed.map(|s| s.last_receive_ns).unwrap_or(0),
+                report,
             }
             .run(in_rx)
         })
@@ -418,6 +431,7 @@ struct MonitorLoop {
     out_dir: PathBuf,
     line_id: String,
     last_receive_ns: u64,
+    report: sinks::ReportState,
 }
 
 impl MonitorLoop {
@@ -434,6 +448,7 @@ impl MonitorLoop {
             match msg {
                 Ok(In::Accel(t, c)) => {
                     messages += 1;
+                    self.report.on_input(t);
                     self.last_receive_ns = t;
                     self.health.on_accel(t, &c);
                     self.record_input(
@@ -447,6 +462,7 @@ impl MonitorLoop {
                 }
                 Ok(In::Position(t, f)) => {
                     messages += 1;
+                    self.report.on_input(t);
                     self.last_receive_ns = t;
                     self.health.on_position(t, &f);
                     self.record_input(
@@ -460,6 +476,8 @@ impl MonitorLoop {
                 }
                 Ok(In::Garbage(topic, e)) => {
                     log::warn!("corrmon: undecodable message on {topic}: {e}");
+                    self.report
+                        .on_input_error(format!("undecodable message on {topic}: {e}"));
                     self.health.on_garbage(&topic, &e);
                 }
                 Ok(In::Matched(m)) => matched = m,
@@ -502,6 +520,8 @@ impl MonitorLoop {
         let records = self.monitor.records();
         let alerts = self.monitor.alerts();
         self.sinks.finish(&records, &alerts)?;
+        self.report
+            .write(&self.out_dir, &self.monitor, &records, &alerts)?;
         let recording = match self.recorder.take() {
             Some(r) => Some(
                 r.finish()
@@ -559,12 +579,14 @@ impl MonitorLoop {
                     let _ = self.out.send(Out::Alert(a));
                 }
                 Event::Spectrum(s) => {
+                    self.report.spectra.keep(&s);
                     let topic = self.params.topics.spectra.clone();
                     self.record_output(&topic, now, &*s, s.header.stamp.as_nanos());
                     let _ = self.out.send(Out::Spectrum(s));
                 }
                 Event::Warning(w) => {
                     log::warn!("corrmon: {w}");
+                    self.report.on_warning(&w);
                     self.health.on_warning(&w);
                     let _ = self
                         .out

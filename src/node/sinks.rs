@@ -6,6 +6,9 @@
 //! Role: sink (file I/O). A crash leaves the appended log, whose last line per `alert_id` (or
 //! per section record) is the state at that moment.
 //!
+//! At shutdown `report.html` is written from the same final state ([`ReportState`], the
+//! page rendered by [`crate::report`], as `replay` writes it).
+//!
 //! A node restarted during a run (see [`RunState`]) resumes the run: the files are appended
 //! to, and the final rewrite keeps the earlier process's lines — its section records as they
 //! are, its alerts (last line per `alert_id`) unless withdrawn or decided again now.
@@ -17,6 +20,63 @@ use serde::Serialize;
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// What the node's `report.html` needs besides the monitor's final state, gathered as the
+/// run goes (the spectra reduced on arrival).
+pub(super) struct ReportState {
+    pub line: crate::config::Line,
+    pub mode_tables: Vec<Option<crate::judge::ModeTable>>,
+    pub spectra: crate::report::SpectrumStore,
+    pub run: crate::report::RunInfo,
+}
+
+/// Lines of input errors and warnings kept for the report (the log has them all).
+const REPORT_LINES: usize = 1000;
+
+impl ReportState {
+    /// An input taken at receive time `t` (ns).
+    pub fn on_input(&mut self, t: u64) {
+        self.run.messages_read += 1;
+        self.run.receive_span_ns = Some(match self.run.receive_span_ns {
+            Some((a, b)) => (a.min(t), b.max(t)),
+            None => (t, t),
+        });
+    }
+
+    pub fn on_input_error(&mut self, line: String) {
+        if self.run.input_errors.len() < REPORT_LINES {
+            self.run.input_errors.push(line);
+        }
+    }
+
+    pub fn on_warning(&mut self, line: &str) {
+        if self.run.warnings.len() < REPORT_LINES {
+            self.run.warnings.push(line.to_string());
+        }
+    }
+
+    /// Writes `dir/report.html` from the final state.
+    pub fn write(
+        &self,
+        dir: &Path,
+        monitor: &crate::monitor::Monitor,
+        records: &[SectionRecord],
+        alerts: &[CorrugationAlert],
+    ) -> Result<(), NodeError> {
+        let path = dir.join("report.html");
+        let page = crate::report::render_html(&crate::report::ReportInput {
+            line: &self.line,
+            records,
+            alerts,
+            withdrawals: monitor.withdrawals(),
+            signatures: &monitor.signatures(),
+            mode_tables: &self.mode_tables,
+            spectra: &self.spectra,
+            run: &self.run,
+        });
+        std::fs::write(&path, page).map_err(|e| out_err(&path, e))
+    }
+}
 
 pub(super) struct Sinks {
     sections_path: PathBuf,

@@ -9,6 +9,8 @@ is judged right on the node's outputs with test_blind.py's own checks.
 
 from __future__ import annotations
 
+import html.parser
+
 import pytest
 
 import blindgen
@@ -52,6 +54,29 @@ def play_into_node(work, bag, line, inputs):
     return result, nodekit.jsonl(out / "sections.jsonl"), nodekit.jsonl(out / "alerts.jsonl")
 
 
+class _ReportRows(html.parser.HTMLParser):
+    """Record rows, alert rows and plots of a report.html (the standard library's parser)."""
+
+    def __init__(self):
+        super().__init__()
+        self.records, self.alerts, self.plots = set(), set(), []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "tr" and "data-sensor" in a:
+            self.records.add((a["data-section"], int(a["data-passage"]), a["data-rail"], a["data-sensor"]))
+        elif tag == "tr" and "data-alert-id" in a:
+            self.alerts.add(a["data-alert-id"])
+        elif tag == "figure" and "data-plot" in a:
+            self.plots.append((a["data-plot"], a.get("data-section"), a.get("data-rail")))
+
+
+def report_rows(path):
+    p = _ReportRows()
+    p.feed(path.read_text())
+    return p
+
+
 def assert_equals_replay(sections, alerts, replay_dir):
     r_sections = nodekit.jsonl(replay_dir / "sections.jsonl")
     r_alerts = nodekit.jsonl(replay_dir / "alerts.jsonl")
@@ -69,6 +94,12 @@ def test_demo_played_into_node_equals_replay(tmp_path, demo_replay, inputs):
     )
     assert alerts, "the demo bag has a corrugated curve: expected alerts"
     assert_equals_replay(sections, alerts, demo_replay)
+    # report.html at shutdown, from the same final state as the replay's.
+    node_page = report_rows(tmp_path / "out" / "report.html")
+    replay_page = report_rows(demo_replay / "report.html")
+    assert node_page.records == {(r["section_id"], r["passage"], r["rail"], r["sensor_id"]) for r in sections}
+    assert node_page.records == replay_page.records
+    assert node_page.plots == replay_page.plots and len(node_page.plots) > 1
 
 
 def test_blind_bag_played_into_node_equals_replay_and_truth(tmp_path, blind_bag):
