@@ -123,6 +123,16 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Write stability diagrams (and the sweeps' plots and CSV) to DIR.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
+        /// What-if sweep NAME=FROM:TO:N (repeatable; needs --plot): mu, speed_kmh,
+        /// fastener.<kv|cv|kl|cl|kx|cx> or a support parameter of the track form.
+        #[arg(long, value_name = "NAME=FROM:TO:N")]
+        sweep: Vec<corrmon::modes::sweep::SweepSpec>,
+        /// Sweep only these sections (repeatable; default: every section).
+        #[arg(long, value_name = "ID")]
+        section: Vec<String>,
         /// Mesh: `default` (the field-table model) or `coarse` (about half the DOFs; quick
         /// qualitative looks).
         #[arg(long, value_enum, default_value_t = Mesh::Default)]
@@ -290,8 +300,15 @@ fn main() -> ExitCode {
             cache,
             no_cache,
             quiet,
+            plot,
+            sweep,
+            section,
             mesh,
         } => {
+            if !sweep.is_empty() && plot.is_none() {
+                eprintln!("corrmon: --sweep needs --plot DIR (where its plots and CSV go)");
+                return ExitCode::from(2);
+            }
             let libs = match load_libs(cli.config.as_deref()) {
                 Ok(l) => l,
                 Err(code) => return code,
@@ -343,6 +360,46 @@ fn main() -> ExitCode {
                 .unwrap_or(0);
             if failed > 0 {
                 eprintln!("corrmon: {failed} section(s) without a mode table (see above)");
+            }
+            if let Some(dir) = plot {
+                let unknown: Vec<&String> = section
+                    .iter()
+                    .filter(|id| !line.sections.iter().any(|s| &s.id == *id))
+                    .collect();
+                if let Some(id) = unknown.first() {
+                    eprintln!("corrmon: --section {id}: no such section in {line_file}");
+                    return ExitCode::from(2);
+                }
+                let mut sweeps = Vec::new();
+                for spec in &sweep {
+                    for (idx, s) in line.sections.iter().enumerate() {
+                        if !section.is_empty() && !section.contains(&s.id) {
+                            continue;
+                        }
+                        if let Err(e) = corrmon::modes::sweep::with_param(s, &spec.name, 0.0) {
+                            eprintln!("corrmon: {e}");
+                            return ExitCode::from(2);
+                        }
+                        match corrmon::modes::sweep::run_sweep(&line, idx, spec, &opts) {
+                            Ok(w) => {
+                                eprint!("{}", corrmon::modes::sweep::summary(&w));
+                                sweeps.push(w);
+                            }
+                            Err(e) => eprintln!("corrmon: sweep {} on {}: {e}", spec.name, s.id),
+                        }
+                    }
+                }
+                match corrmon::modes::sweep::write_plots(&dir, &lm, &sweeps) {
+                    Ok(paths) => {
+                        for p in paths {
+                            eprintln!("wrote {}", p.display());
+                        }
+                    }
+                    Err(e) => {
+                        eprintln!("corrmon: {e}");
+                        return ExitCode::from(2);
+                    }
+                }
             }
             ExitCode::SUCCESS
         }

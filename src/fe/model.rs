@@ -340,6 +340,19 @@ impl SectionSolver {
     /// Computes all undamped modes below `opts.basis_max_hz` (spectrum slicing) and projects
     /// C and the six friction matrices on them.
     pub fn new(model: &Model, opts: &ModelOptions) -> Result<Self, FeError> {
+        Self::with_stiffness_changes(model, opts, &[])
+    }
+
+    /// As [`SectionSolver::new`], with further stiffness changes ΔK (n × n, named) projected on
+    /// the same basis: a case of [`SectionSolver::solve_case_with`] adds Σ wⱼ·ΦᵀΔKⱼΦ to the
+    /// reduced stiffness (a what-if of a parameter that enters K linearly, such as a fastener
+    /// stiffness, without a new basis; exact on the span of Φ, a Rayleigh–Ritz approximation
+    /// otherwise).
+    pub fn with_stiffness_changes(
+        model: &Model,
+        opts: &ModelOptions,
+        changes: &[(String, SparseColMat<usize, f64>)],
+    ) -> Result<Self, FeError> {
         let t0 = std::time::Instant::now();
         let (modes, stats) = modes_below(
             &model.k0,
@@ -349,12 +362,13 @@ impl SectionSolver {
         )?;
         let basis_s = t0.elapsed().as_secs_f64();
         let t1 = std::time::Instant::now();
-        let names: Vec<(String, SparseColMat<usize, f64>)> = model
+        let mut names: Vec<(String, SparseColMat<usize, f64>)> = model
             .friction
             .iter()
             .enumerate()
             .map(|(i, k)| (format!("wheel{}_axis{}", i / 3, i % 3), k.clone()))
             .collect();
+        names.extend(changes.iter().cloned());
         let projection = Projection::new(&modes, &model.m, Some(&model.c), &names, &model.groups)?;
         Ok(SectionSolver {
             projection,
@@ -391,6 +405,17 @@ impl SectionSolver {
 
     /// Modes of one case with frequencies in [f_lo, f_hi], sorted by frequency.
     pub fn solve_case(&self, case: &Case, band: (f64, f64)) -> Result<Vec<CaseMode>, FeError> {
+        self.solve_case_with(case, band, &[])
+    }
+
+    /// As [`SectionSolver::solve_case`], with the weights of the stiffness changes given to
+    /// [`SectionSolver::with_stiffness_changes`] (in their order; missing ones are 0).
+    pub fn solve_case_with(
+        &self,
+        case: &Case,
+        band: (f64, f64),
+        change_weights: &[f64],
+    ) -> Result<Vec<CaseMode>, FeError> {
         if !(case.mu.is_finite() && case.mu >= 0.0 && case.mu < 2.0) {
             return Err(FeError::BadParameter {
                 place: "model::solve_case",
@@ -399,7 +424,13 @@ impl SectionSolver {
                 allowed: "0..2",
             });
         }
-        let w = self.weights(case);
+        let mut w = self.weights(case);
+        let n_changes = self
+            .projection
+            .friction_names()
+            .len()
+            .saturating_sub(w.len());
+        w.extend((0..n_changes).map(|j| change_weights.get(j).copied().unwrap_or(0.0)));
         let modes = self.projection.solve_case(&w, case.damping_scale)?;
         Ok(modes
             .into_iter()

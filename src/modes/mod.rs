@@ -18,6 +18,7 @@
 
 pub mod inputs;
 pub mod mtx;
+pub mod sweep;
 
 pub use inputs::{
     builtin_track_inputs, builtin_vehicle_inputs, config_side, fe_side, section_inputs,

@@ -149,11 +149,19 @@ fn metadata(r: &ReportInput, o: &mut String) {
             esc(&r.line.line_id),
             esc(&run.line_file),
             r.line.sections.len(),
-            r.line.sections.iter().map(|s| s.end_m - s.start_m).sum::<f64>(),
+            r.line
+                .sections
+                .iter()
+                .map(|s| s.end_m - s.start_m)
+                .sum::<f64>(),
             esc(&r.line.vehicle_key)
         ),
     );
-    row("messages_read", "messages read", run.messages_read.to_string());
+    row(
+        "messages_read",
+        "messages read",
+        run.messages_read.to_string(),
+    );
     if let Some((a, b)) = run.receive_span_ns {
         row(
             "duration_s",
@@ -161,7 +169,11 @@ fn metadata(r: &ReportInput, o: &mut String) {
             format!("{:.1} s (receive time)", b.saturating_sub(a) as f64 * 1e-9),
         );
     }
-    let speeds: Vec<f64> = recs.iter().map(|x| x.speed_mps * 3.6).filter(|v| v.is_finite()).collect();
+    let speeds: Vec<f64> = recs
+        .iter()
+        .map(|x| x.speed_mps * 3.6)
+        .filter(|v| v.is_finite())
+        .collect();
     if !speeds.is_empty() {
         let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
         let (lo, hi) = speeds
@@ -194,7 +206,10 @@ fn metadata(r: &ReportInput, o: &mut String) {
         .line
         .sections
         .iter()
-        .filter(|s| recs.iter().any(|x| x.section_id == s.id && x.complete && x.error.is_none()))
+        .filter(|s| {
+            recs.iter()
+                .any(|x| x.section_id == s.id && x.complete && x.error.is_none())
+        })
         .collect();
     row(
         "coverage",
@@ -204,10 +219,17 @@ fn metadata(r: &ReportInput, o: &mut String) {
             covered.len(),
             r.line.sections.len(),
             covered.iter().map(|s| s.end_m - s.start_m).sum::<f64>(),
-            r.line.sections.iter().map(|s| s.end_m - s.start_m).sum::<f64>()
+            r.line
+                .sections
+                .iter()
+                .map(|s| s.end_m - s.start_m)
+                .sum::<f64>()
         ),
     );
-    let gaps: Vec<&SectionRecord> = recs.iter().filter(|x| !x.complete || x.error.is_some()).collect();
+    let gaps: Vec<&SectionRecord> = recs
+        .iter()
+        .filter(|x| !x.complete || x.error.is_some())
+        .collect();
     row(
         "data_gaps",
         "data gaps",
@@ -223,20 +245,25 @@ fn metadata(r: &ReportInput, o: &mut String) {
                         x.passage,
                         x.rail,
                         esc(&x.sensor_id),
-                        esc(&x
-                            .error
-                            .clone()
-                            .unwrap_or_else(|| x.issues.join("; ")))
+                        esc(&x.error.clone().unwrap_or_else(|| x.issues.join("; ")))
                     )
                 })
                 .collect();
-            format!("{} incomplete or unanalysed record(s)<ul>{list}</ul>", gaps.len())
+            format!(
+                "{} incomplete or unanalysed record(s)<ul>{list}</ul>",
+                gaps.len()
+            )
         },
     );
     row(
         "modes",
         "FE mode matching",
-        if run.modes_on { "on" } else { "off (no mode tables)" }.into(),
+        if run.modes_on {
+            "on"
+        } else {
+            "off (no mode tables)"
+        }
+        .into(),
     );
     row(
         "input_errors",
@@ -291,7 +318,13 @@ fn alert_row(a: &CorrugationAlert) -> String {
     o += &num_cell("chainage_start_m", a.chainage_start_m, 1.0, 1, "m");
     o += &num_cell("chainage_end_m", a.chainage_end_m, 1.0, 1, "m");
     o += &num_cell("speed_mps", a.speed_mps, 3.6, 1, "km/h");
-    o += &num_cell("dominant_frequency_hz", a.dominant_frequency_hz, 1.0, 1, "Hz");
+    o += &num_cell(
+        "dominant_frequency_hz",
+        a.dominant_frequency_hz,
+        1.0,
+        1,
+        "Hz",
+    );
     o += &num_cell("wavelength_mm", a.wavelength_mm, 1.0, 1, "mm");
     o += &num_cell("peak_prominence_db", a.peak_prominence_db, 1.0, 1, "dB");
     o += &num_cell(
@@ -359,21 +392,56 @@ fn record_row(x: &SectionRecord) -> String {
         x.rail,
         esc(&x.sensor_id)
     );
-    o += &format!("<td>{}</td><td class=\"n\">{}</td><td>{}</td>", esc(&x.sensor_id), x.passage, x.location);
+    o += &format!(
+        "<td>{}</td><td class=\"n\">{}</td><td>{}</td>",
+        esc(&x.sensor_id),
+        x.passage,
+        x.location
+    );
     o += &num_cell("speed_mps", x.speed_mps, 3.6, 1, "km/h");
     o += &level_cell("level", x.level);
     o += &num_cell("risk_score", x.risk_score, 1.0, 2, "");
     let d = x.dominant.as_ref();
-    o += &opt_cell("dominant.frequency_hz", d.map(|p| p.frequency_hz), 1.0, 1, "Hz");
-    o += &opt_cell("dominant.wavelength_mm", d.map(|p| p.wavelength_mm), 1.0, 1, "mm");
-    o += &opt_cell("dominant.prominence_db", d.map(|p| p.prominence_db), 1.0, 1, "dB");
+    o += &opt_cell(
+        "dominant.frequency_hz",
+        d.map(|p| p.frequency_hz),
+        1.0,
+        1,
+        "Hz",
+    );
+    o += &opt_cell(
+        "dominant.wavelength_mm",
+        d.map(|p| p.wavelength_mm),
+        1.0,
+        1,
+        "mm",
+    );
+    o += &opt_cell(
+        "dominant.prominence_db",
+        d.map(|p| p.prominence_db),
+        1.0,
+        1,
+        "dB",
+    );
     o += &match d {
         Some(p) => text_cell("dominant.kind", &kind_name(&p.kind)),
         None => "<td data-field=\"dominant.kind\" data-value=\"null\">—</td>".to_string(),
     };
     let m = x.matched_mode.as_ref();
-    o += &opt_cell("matched_mode.frequency_hz", m.map(|m| m.frequency_hz), 1.0, 1, "Hz");
-    o += &opt_cell("matched_mode.damping_ratio", m.map(|m| m.damping_ratio), 1.0, 4, "");
+    o += &opt_cell(
+        "matched_mode.frequency_hz",
+        m.map(|m| m.frequency_hz),
+        1.0,
+        1,
+        "Hz",
+    );
+    o += &opt_cell(
+        "matched_mode.damping_ratio",
+        m.map(|m| m.damping_ratio),
+        1.0,
+        4,
+        "",
+    );
     o += &opt_cell("roughness_excess_db", x.roughness_excess_db, 1.0, 1, "dB");
     o += &format!(
         "<td data-field=\"complete\" data-value=\"{}\">{}</td>",
@@ -411,20 +479,21 @@ fn rail_block(
         .collect();
     let empty = KeptSpectrum::default();
     let kept = kept.unwrap_or(&empty);
-    let marks = |pts: &[(f64, f64)], x_of: &dyn Fn(&PeakRecord) -> f64, unit: &str| -> Vec<PeakMark> {
-        peaks
-            .iter()
-            .map(|p| {
-                let x = x_of(p);
-                PeakMark {
-                    x,
-                    db: curve_db_near(pts, x).unwrap_or(p.psd_db),
-                    label: peak_label(p, x, unit),
-                    signature: p.kind == PeakKind::VehicleSignature,
-                }
-            })
-            .collect()
-    };
+    let marks =
+        |pts: &[(f64, f64)], x_of: &dyn Fn(&PeakRecord) -> f64, unit: &str| -> Vec<PeakMark> {
+            peaks
+                .iter()
+                .map(|p| {
+                    let x = x_of(p);
+                    PeakMark {
+                        x,
+                        db: curve_db_near(pts, x).unwrap_or(p.psd_db),
+                        label: peak_label(p, x, unit),
+                        signature: p.kind == PeakKind::VehicleSignature,
+                    }
+                })
+                .collect()
+        };
     // The distance spectrum from 10 mm to 2 m: shorter is below the resampling's band,
     // longer is the track's curvature and speed changes, not roughness.
     let distance: Vec<(f64, f64)> = kept
@@ -526,7 +595,11 @@ fn rail_block(
 fn sections(r: &ReportInput, o: &mut String) {
     o.push_str("<h2>Sections</h2>");
     for (idx, sec) in r.line.sections.iter().enumerate() {
-        let recs: Vec<&SectionRecord> = r.records.iter().filter(|x| x.section_id == sec.id).collect();
+        let recs: Vec<&SectionRecord> = r
+            .records
+            .iter()
+            .filter(|x| x.section_id == sec.id)
+            .collect();
         let _ = write!(
             o,
             "<section class=\"section\" id=\"section-{0}\" data-section=\"{0}\"><h2>{1}</h2><p class=\"muted\">{2:.0} – {3:.0} m, {4}, speed limit {5:.0} km/h, μ {6}, saturated: {7}</p>",
@@ -566,12 +639,17 @@ fn sections(r: &ReportInput, o: &mut String) {
         rails.sort_by_key(|x| x.as_str());
         rails.dedup();
         for rail in rails {
-            let of_rail: Vec<&SectionRecord> = recs.iter().copied().filter(|x| x.rail == rail).collect();
+            let of_rail: Vec<&SectionRecord> =
+                recs.iter().copied().filter(|x| x.rail == rail).collect();
             if let Some(rep) = representative(&of_rail) {
                 rail_block(r, idx, rail, rep, r.spectra.get(rep), o);
             }
         }
-        let _ = write!(o, "<table class=\"records\" data-section=\"{}\">{RECORD_HEAD}", esc(&sec.id));
+        let _ = write!(
+            o,
+            "<table class=\"records\" data-section=\"{}\">{RECORD_HEAD}",
+            esc(&sec.id)
+        );
         for x in &recs {
             o.push_str(&record_row(x));
         }

@@ -94,7 +94,9 @@ pub fn reduce(values: &[f32], bin: f64, to_x: impl Fn(f64) -> f64) -> Curve {
         let g_end = if g + 1 == groups {
             n + 1
         } else {
-            ((lo + (hi - lo) * (g + 1) as f64 / groups as f64).exp().round() as usize)
+            ((lo + (hi - lo) * (g + 1) as f64 / groups as f64)
+                .exp()
+                .round() as usize)
                 .clamp(g_start, n + 1)
         };
         let best = (g_start..g_end)

@@ -41,7 +41,10 @@ fn svg(w: u32, h: u32, draw: impl FnOnce(&Area) -> Drawn) -> String {
     let mut s = String::new();
     let res = {
         let root = SVGBackend::with_string(&mut s, (w, h)).into_drawing_area();
-        let r = root.fill(&WHITE).map_err(|e| e.into()).and_then(|_| draw(&root));
+        let r = root
+            .fill(&WHITE)
+            .map_err(|e| e.into())
+            .and_then(|_| draw(&root));
         let p = root.present();
         r.and(p.map_err(|e| e.into()))
     };
@@ -87,6 +90,13 @@ fn anchor(x: f64, x0: f64, x1: f64) -> plotters::style::text_anchor::Pos {
         if frac < 0.5 { HPos::Left } else { HPos::Right },
         VPos::Bottom,
     )
+}
+
+/// As [`anchor`] on a linear axis.
+fn anchor_lin(x: f64, x0: f64, x1: f64) -> plotters::style::text_anchor::Pos {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let frac = (x - x0) / (x1 - x0).max(1e-12);
+    Pos::new(if frac < 0.5 { HPos::Left } else { HPos::Right }, VPos::Top)
 }
 
 /// A PSD (x ascending, > 0) on a logarithmic x axis, its peaks marked and labelled, the
@@ -179,9 +189,9 @@ pub fn roughness_svg(title: &str, bands: &[RoughnessBand]) -> String {
         if lim.len() < 2 {
             return no_data(root, title, "no roughness bands");
         }
-        let (x0, x1) = lim
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+        let (x0, x1) = lim.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
         let (y0, y1) = padded(lv.iter().chain(&lim).map(|p| p.1), 0.1);
         let mut chart = ChartBuilder::on(root)
             .caption(title, (FONT, 15))
@@ -251,7 +261,10 @@ pub fn stability_svg(title: &str, modes: &[ModePoint]) -> String {
             return no_data(root, title, "no modes in the band");
         }
         let (x0, x1) = padded(modes.iter().map(|m| m.frequency_hz), 0.04);
-        let (z0, z1) = padded(modes.iter().map(|m| m.damping_ratio), 0.1);
+        // Heavily damped modes (ζ > ZETA_SHOWN) would squeeze the ones near the boundary
+        // into a line: drawn at the top edge instead.
+        const ZETA_SHOWN: f64 = 0.05;
+        let (z0, z1) = padded(modes.iter().map(|m| m.damping_ratio.min(ZETA_SHOWN)), 0.1);
         let (z0, z1) = (z0.min(-0.005), z1.max(0.005));
         let mut chart = ChartBuilder::on(root)
             .caption(title, (FONT, 15))
@@ -284,20 +297,47 @@ pub fn stability_svg(title: &str, modes: &[ModePoint]) -> String {
                 .iter()
                 .map(|m| {
                     Circle::new(
-                        (m.frequency_hz, m.damping_ratio),
+                        (m.frequency_hz, m.damping_ratio.min(ZETA_SHOWN)),
                         5,
                         participation_colour(m).filled(),
                     )
                 })
                 .collect::<Vec<_>>(),
         )?;
+        for m in modes.iter().filter(|m| m.damping_ratio < -1e-5) {
+            chart.draw_series(std::iter::once(Circle::new(
+                (m.frequency_hz, m.damping_ratio),
+                8,
+                BLACK.stroke_width(2),
+            )))?;
+            chart.draw_series(std::iter::once(Text::new(
+                format!(" {:.1} Hz, ζ {:.4}", m.frequency_hz, m.damping_ratio),
+                (m.frequency_hz, m.damping_ratio),
+                (FONT, 12)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(anchor_lin(m.frequency_hz, x0, x1)),
+            )))?;
+        }
         root.draw(&Text::new(
-            "colour: red rails, green wheelset, blue support (kinetic-energy share)",
+            "colour: red rails, green wheelset, blue support (kinetic-energy share); ringed: unstable; ζ > 0.05 drawn at 0.05",
             (60, 306),
             (FONT, 11).into_font(),
         ))?;
         Ok(())
     })
+}
+
+/// An axis number: engineering notation for large or small magnitudes (2.0e7), else up to
+/// three decimals.
+pub fn axis_number(v: &f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-2..1e4).contains(&a) {
+        format!("{v:.1e}")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
 }
 
 /// One curve of a sweep plot.
@@ -346,6 +386,8 @@ pub fn sweep_svg(
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(y_desc)
+            .x_label_formatter(&axis_number)
+            .y_label_formatter(&axis_number)
             .label_style((FONT, 11))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;

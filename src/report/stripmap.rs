@@ -29,7 +29,12 @@ pub fn level_hex(l: Option<Level>) -> String {
 }
 
 /// The worst level judged on the rail of `side` in section `idx` (None: no record).
-pub fn worst_level(line: &Line, records: &[SectionRecord], idx: usize, side: Side) -> Option<Level> {
+pub fn worst_level(
+    line: &Line,
+    records: &[SectionRecord],
+    idx: usize,
+    side: Side,
+) -> Option<Level> {
     let s = &line.sections[idx];
     let rail = s.rail_for_side(side);
     records
@@ -86,7 +91,10 @@ pub fn strip_map_svg(
             .light_line_style(RGBColor(240, 240, 240))
             .draw()?;
         // Rows: left rail at y 2.6..3.4, right rail at 1.1..1.9.
-        let rows = [(Side::Left, 2.6, "left rail"), (Side::Right, 1.1, "right rail")];
+        let rows = [
+            (Side::Left, 2.6, "left rail"),
+            (Side::Right, 1.1, "right rail"),
+        ];
         for (idx, s) in line.sections.iter().enumerate() {
             for &(side, y, _) in &rows {
                 let l = worst_level(line, records, idx, side);
@@ -130,7 +138,11 @@ pub fn strip_map_svg(
                 .into_iter()
                 .find(|&sd| s.rail_for_side(sd).as_str() == a.rail);
             let Some(side) = side else { continue };
-            let y = rows.iter().find(|r| r.0 == side).map(|r| r.1).unwrap_or(0.0);
+            let y = rows
+                .iter()
+                .find(|r| r.0 == side)
+                .map(|r| r.1)
+                .unwrap_or(0.0);
             let x = 0.5 * (a.chainage_start_m + a.chainage_end_m);
             let _ = idx;
             chart.draw_series(std::iter::once(TriangleMarker::new(
@@ -144,8 +156,14 @@ pub fn strip_map_svg(
                 "no unstable mode"
             };
             chart.draw_series(std::iter::once(Text::new(
-                format!("{:.0} Hz · {:.0} mm · {matched}", a.dominant_frequency_hz, a.wavelength_mm),
-                (x - 0.06 * (c1 - c0), if side == Side::Left { 3.7 } else { 0.55 }),
+                format!(
+                    "{:.0} Hz · {:.0} mm · {matched}",
+                    a.dominant_frequency_hz, a.wavelength_mm
+                ),
+                (
+                    x - 0.06 * (c1 - c0),
+                    if side == Side::Left { 3.7 } else { 0.55 },
+                ),
                 ("sans-serif", 11).into_font().style(FontStyle::Bold),
             )))?;
         }
