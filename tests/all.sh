@@ -2,7 +2,7 @@
 # The test command of corrmon: `bash tests/all.sh` from anywhere in the repository.
 #
 # Works on a fresh Debian bookworm machine with the Rust toolchain, as root: installs what is
-# missing (Debian's ROS 2 IDL tools and iproute2 through apt; a venv at .venv with
+# missing (Debian's ROS 2 IDL tools, iproute2 and chromium through apt; a venv at .venv with
 # tests/requirements.txt), then runs, in one cargo profile (release):
 #   cargo fmt --check; cargo clippy --release --all-targets -D warnings; cargo test --release;
 #   pytest tests/python.
@@ -16,13 +16,15 @@
 #   CORRMON_REPLAY_LINE       line description for it      (default bags/demo_line.yaml)
 #   CORRMON_REQUIRE_RUN_MCAP  1: fail when no run.mcap can be had (instead of the reader test
 #                             being reported as skipped)
+#   CORRMON_REQUIRE_CHROMIUM  1 (set here): the report's browser test fails without chromium
 set -euo pipefail
+export CORRMON_REQUIRE_CHROMIUM=${CORRMON_REQUIRE_CHROMIUM:-1}
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ROOT=$(pwd)
 VENV="$ROOT/.venv"
 SYS_PYTHON=/usr/bin/python3
-APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux)
+APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux chromium)
 STEPS_TOTAL=7
 step_no=0
 failed=()
@@ -93,7 +95,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$req_hash" ]; then
 else
     echo "requirements up to date"
 fi
-"$VENV/bin/python" -c 'import rosidl_adapter.parser, rosidl_parser.parser, em, catkin_pkg, rosbags, mcap_ros2, numpy, scipy, pytest, cyclonedds' ||
+"$VENV/bin/python" -c 'import rosidl_adapter.parser, rosidl_parser.parser, em, catkin_pkg, rosbags, mcap_ros2, numpy, scipy, pytest, cyclonedds, websocket' ||
     die "the venv cannot import the test dependencies"
 echo "$("$VENV/bin/python" --version), $(command -v rosidl || echo 'rosidl: missing')"
 

@@ -48,7 +48,7 @@ impl std::str::FromStr for SweepSpec {
             b.trim().parse::<f64>().map_err(|_| bad())?,
         );
         let n: usize = n.trim().parse().map_err(|_| bad())?;
-        if !(from.is_finite() && to.is_finite()) || n < 2 || n > 200 || from == to {
+        if !(from.is_finite() && to.is_finite() && (2..=200).contains(&n)) || from == to {
             return Err(format!(
                 "{}: FROM and TO finite and different, 2 <= N <= 200",
                 bad()

@@ -83,7 +83,7 @@ impl SpectrumStore {
 /// are left out.
 pub fn reduce(values: &[f32], bin: f64, to_x: impl Fn(f64) -> f64) -> Curve {
     let mut points = Vec::new();
-    if !(bin > 0.0) || values.len() < 2 {
+    if bin.is_nan() || bin <= 0.0 || values.len() < 2 {
         return Curve { points };
     }
     let n = values.len() - 1;

@@ -364,12 +364,7 @@ pub fn sweep_svg(
             return no_data(root, title, "nothing to plot");
         }
         let (x0, x1) = padded(all().map(|p| p.0), 0.02);
-        let (y0, y1) = padded(
-            all()
-                .map(|p| p.1)
-                .chain(zero_line.then_some(0.0).into_iter()),
-            0.1,
-        );
+        let (y0, y1) = padded(all().map(|p| p.1).chain(zero_line.then_some(0.0)), 0.1);
         let mut chart = ChartBuilder::on(root)
             .caption(title, (FONT, 15))
             .margin(8)

@@ -118,7 +118,11 @@ pub fn strip_map_svg(
                 ("sans-serif", 13).into_font().style(FontStyle::Bold),
             )))?;
             let label = section_label(s);
-            let detail = label.splitn(2, " · ").nth(1).unwrap_or("").to_string();
+            let detail = label
+                .split_once(" · ")
+                .map(|x| x.1)
+                .unwrap_or("")
+                .to_string();
             chart.draw_series(std::iter::once(Text::new(
                 detail,
                 (s.start_m + 0.01 * (c1 - c0), 4.15),
