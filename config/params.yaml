@@ -29,3 +29,9 @@ corrmon:
     mode_cache: ""                 # "" = $CORRMON_CACHE, else ~/.cache/corrmon/modes
     diagnostics_period_s: 1.0
     log_level: info                # env_logger filter; rustdds::network::udp_sender=error is always added
+    feed:                          # maintenance feed (README "Maintenance feed")
+      db: ""                       # store written before publishing: sqlite:PATH | PATH | postgres://...; "" = off
+      webhooks: ""                 # webhook endpoints (YAML, see config/feed.yaml); "" = no delivery
+      listen: ""                   # HTTP API address, e.g. 127.0.0.1:8686; "" = no API
+      token_file: ""               # API bearer tokens, one per line (also $CORRMON_FEED_TOKEN)
+      poll_s: 0.5                  # delivery looks for new events this often

@@ -39,6 +39,8 @@ pub mod record;
 
 pub mod replay;
 
+pub mod feed;
+
 pub mod node;
 
 pub mod sim;

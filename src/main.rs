@@ -93,6 +93,43 @@ enum Command {
         /// FE mesh: `default` or `coarse` (about half the DOFs; faster first run).
         #[arg(long, value_enum, default_value_t = Mesh::Default)]
         mesh: Mesh,
+        /// Maintenance feed: store every alert, withdrawal and verdict in this database
+        /// (`sqlite:PATH`, a path, or `postgres://...`) before run.mcap; idempotent.
+        #[arg(long, value_name = "URL")]
+        feed: Option<String>,
+        /// With --feed: deliver the store's events to these webhooks (YAML) after the
+        /// replay, until every one is delivered or dead, or --feed-drain-s has passed
+        /// (what is left stays pending for `corrmon feed`).
+        #[arg(long, value_name = "FILE", requires = "feed")]
+        webhooks: Option<PathBuf>,
+        /// With --webhooks: how long to deliver after the replay at most, s.
+        #[arg(long, default_value_t = 60.0)]
+        feed_drain_s: f64,
+    },
+    /// Maintenance feed: serve the read-only HTTP API and deliver webhooks from an alert
+    /// store (e.g. one filled by `replay --feed`), until SIGINT / SIGTERM.
+    Feed {
+        /// The store: `sqlite:PATH`, a path, or `postgres://...`.
+        #[arg(long, value_name = "URL")]
+        db: String,
+        /// Serve the API at this address (default 127.0.0.1:8686; `none`: no API).
+        #[arg(long, default_value = "127.0.0.1:8686")]
+        listen: String,
+        /// Bearer tokens of the API, one per line (also: $CORRMON_FEED_TOKEN).
+        #[arg(long, value_name = "FILE")]
+        token_file: Option<PathBuf>,
+        /// Webhook endpoints (YAML, see config/feed.yaml).
+        #[arg(long, value_name = "FILE")]
+        webhooks: Option<PathBuf>,
+        /// How often to look for new events, s.
+        #[arg(long, default_value_t = 0.5)]
+        poll_s: f64,
+        /// Exit once every event is delivered or dead (no API).
+        #[arg(long)]
+        drain: bool,
+        /// Print the dead letters (JSON lines) and exit.
+        #[arg(long)]
+        dead_letters: bool,
     },
     /// Embedded FE solver: friction-coupled wheelset–track modes per section of a line.
     Modes {
@@ -187,6 +224,138 @@ enum Command {
     },
 }
 
+struct FeedArgs {
+    db: String,
+    listen: String,
+    token_file: Option<PathBuf>,
+    webhooks: Option<PathBuf>,
+    poll_s: f64,
+    drain: bool,
+    dead_letters: bool,
+}
+
+/// `corrmon feed`: exit 2 for bad arguments, a bad webhooks or token file or a store that
+/// cannot be opened.
+fn feed_command(a: FeedArgs) -> ExitCode {
+    use corrmon::feed::{deliver, service, Store};
+    let fail = |e: &dyn std::fmt::Display| {
+        eprintln!("corrmon: {e}");
+        ExitCode::from(2)
+    };
+    if !(a.poll_s > 0.0 && a.poll_s <= 60.0) {
+        return fail(&format!("--poll-s {}: expected 0 < s <= 60", a.poll_s));
+    }
+    if a.dead_letters {
+        let mut store = match Store::open(&a.db) {
+            Ok(s) => s,
+            Err(e) => return fail(&e),
+        };
+        return match store.deliveries(Some("dead"), i64::MAX) {
+            Ok(rows) => {
+                for r in rows {
+                    println!("{}", serde_json::to_string(&r).unwrap_or_default());
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e),
+        };
+    }
+    let listen = if a.drain || a.listen == "none" {
+        None
+    } else {
+        match a.listen.parse::<std::net::SocketAddr>() {
+            Ok(addr) => Some(addr),
+            Err(_) => {
+                return fail(&format!(
+                    "--listen {}: expected IP:PORT (e.g. 127.0.0.1:8686) or none",
+                    a.listen
+                ))
+            }
+        }
+    };
+    let endpoints = match a.webhooks.as_deref().map(deliver::load_endpoints) {
+        Some(Err(e)) => return fail(&e),
+        Some(Ok(e)) => e,
+        None => Vec::new(),
+    };
+    let tokens = match service::load_tokens(a.token_file.as_deref()) {
+        Ok(t) => t,
+        Err(e) => return fail(&e),
+    };
+    if listen.is_none() && endpoints.is_empty() {
+        return fail(&"corrmon feed: nothing to do (no --webhooks and no API)");
+    }
+    // Open once here, so that a bad URL is a clear exit 2 before anything starts.
+    if let Err(e) = Store::open(&a.db) {
+        return fail(&e);
+    }
+    let opts = service::ServeOptions {
+        db: a.db,
+        listen,
+        tokens,
+        endpoints,
+        poll: std::time::Duration::from_secs_f64(a.poll_s),
+        exit_when_drained: a.drain,
+    };
+    match service::run(opts) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(corrmon::feed::service::ServiceError::Runtime(e)) => {
+            eprintln!("corrmon: {e}");
+            ExitCode::from(1)
+        }
+        Err(e) => fail(&e),
+    }
+}
+
+/// `replay --feed --webhooks`: deliver until drained or `limit_s` passed.
+fn drain_feed(
+    db: &str,
+    endpoints: Vec<corrmon::feed::deliver::Endpoint>,
+    limit_s: f64,
+) -> Result<(), ExitCode> {
+    use corrmon::feed::{deliver::Deliverer, service, Store};
+    let mut store = Store::open(db).map_err(|e| {
+        eprintln!("corrmon: {e}");
+        ExitCode::from(2)
+    })?;
+    let d = Deliverer::new(endpoints);
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let s2 = stop.clone();
+    let limit = std::time::Duration::from_secs_f64(limit_s.max(0.0));
+    let timer = std::thread::spawn(move || {
+        let end = std::time::Instant::now() + limit;
+        while std::time::Instant::now() < end {
+            if s2.load(std::sync::atomic::Ordering::Relaxed) {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        s2.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    let r = service::delivery_loop(
+        &mut store,
+        &d,
+        std::time::Duration::from_millis(200),
+        true,
+        &stop,
+    );
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let _ = timer.join();
+    if let Err(e) = r {
+        eprintln!("corrmon: {e}");
+        return Err(ExitCode::from(2));
+    }
+    match d.drained(&mut store) {
+        Ok(true) => {}
+        Ok(false) => eprintln!(
+            "corrmon: feed: deliveries still pending after {limit_s} s; `corrmon feed --db {}` resumes them",
+            store.url()
+        ),
+        Err(e) => eprintln!("corrmon: {e}"),
+    }
+    Ok(())
+}
+
 fn load_libs(dir: Option<&std::path::Path>) -> Result<corrmon::config::Libraries, ExitCode> {
     let r = match dir {
         Some(d) => corrmon::config::Libraries::load_dir(d),
@@ -229,7 +398,21 @@ fn main() -> ExitCode {
             damping,
             cache,
             mesh,
+            feed,
+            webhooks,
+            feed_drain_s,
         } => {
+            let endpoints = match webhooks
+                .as_deref()
+                .map(corrmon::feed::deliver::load_endpoints)
+            {
+                Some(Err(e)) => {
+                    eprintln!("corrmon: {e}");
+                    return ExitCode::from(2);
+                }
+                Some(Ok(e)) => e,
+                None => Vec::new(),
+            };
             // The libraries, loaded once for the whole run.
             let libs = match load_libs(cli.config.as_deref()) {
                 Ok(libs) => libs,
@@ -257,11 +440,17 @@ fn main() -> ExitCode {
                 record: !no_record,
                 modes,
                 monitor: Default::default(),
+                feed: feed.clone(),
             };
             match replay::replay(&opts) {
                 Ok(outcome) => {
                     if !quiet {
                         print!("{}", replay::outputs::summary_table(&outcome));
+                    }
+                    if let (Some(db), false) = (feed, endpoints.is_empty()) {
+                        if let Err(code) = drain_feed(&db, endpoints, feed_drain_s) {
+                            return code;
+                        }
                     }
                     if outcome.input_errors.is_empty() {
                         ExitCode::SUCCESS
@@ -280,6 +469,23 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Feed {
+            db,
+            listen,
+            token_file,
+            webhooks,
+            poll_s,
+            drain,
+            dead_letters,
+        } => feed_command(FeedArgs {
+            db,
+            listen,
+            token_file,
+            webhooks,
+            poll_s,
+            drain,
+            dead_letters,
+        }),
         Command::Modes {
             line,
             json,

@@ -174,6 +174,26 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
         );
     }
     let sinks = sinks::Sinks::create(&out_dir, resumed.is_some())?;
+    // The maintenance feed's store: every alert is written there before it is published.
+    let feed_err = |message: String| {
+        NodeError::Params(params::ParamsError {
+            file: "feed".into(),
+            message,
+        })
+    };
+    let feed = if p.feed.db.is_empty() {
+        None
+    } else {
+        Some(crate::feed::FeedSink::new(
+            crate::feed::Store::open(&p.feed.db).map_err(|e| feed_err(e.to_string()))?,
+        ))
+    };
+    let feed_opts = match &feed {
+        Some(_) => {
+            Some(crate::feed::service::node_options(&p.feed).map_err(|e| feed_err(e.to_string()))?)
+        }
+        None => None,
+    };
     let recorder = if p.record.dir.is_empty() {
         None
     } else {
@@ -228,6 +248,12 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
         .enable_all()
         .build()
         .map_err(|e| NodeError::Runtime(format!("cannot start the tokio runtime: {e}")))?;
+    let feed_service = match &feed_opts {
+        Some(o) => Some(
+            crate::feed::service::InProcess::start(&rt, o).map_err(|e| feed_err(e.to_string()))?,
+        ),
+        None => None,
+    };
     let (in_tx, in_rx) = mpsc::channel::<In>();
     let (out_tx, out_rx) = tokio::sync::mpsc::unbounded_channel::<Out>();
     let thread_params = opts.params.clone();
@@ -239,6 +265,7 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
                 monitor,
                 workers: Workers::start(&analysis),
                 sinks,
+                feed,
                 recorder,
                 health,
                 params: thread_params,
@@ -253,7 +280,11 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
     let dds_result = rt.block_on(dds_main(&opts, in_tx, out_rx));
     let summary = monitor_thread
         .join()
-        .map_err(|_| NodeError::Runtime("the monitor thread panicked".into()))??;
+        .map_err(|_| NodeError::Runtime("the monitor thread panicked".into()));
+    if let Some(f) = feed_service {
+        f.stop(&rt);
+    }
+    let summary = summary??;
     dds_result?;
     Ok(summary)
 }
@@ -411,6 +442,8 @@ struct MonitorLoop {
     monitor: Monitor,
     workers: Workers,
     sinks: sinks::Sinks,
+    /// The maintenance feed's store (`feed.db`), written before anything is published.
+    feed: Option<crate::feed::FeedSink>,
     recorder: Option<RotatingRecorder>,
     health: Health,
     params: NodeParams,
@@ -540,6 +573,18 @@ impl MonitorLoop {
     /// The monitor's events to the files, the recording and the publishers.
     fn drain(&mut self, now: u64) -> Result<(), NodeError> {
         while let Some(ev) = self.monitor.poll_event() {
+            if let Some(f) = self.feed.as_mut() {
+                let run = self.monitor.run_start_ns();
+                let r = match &ev {
+                    Event::Alert(a) => f.alert(a, run).map(|_| ()),
+                    Event::Section { record, revision } => f.section(record, *revision, run),
+                    _ => Ok(()),
+                };
+                if let Err(e) = r {
+                    // Logged, and the event still goes out: the live alert matters more.
+                    log::error!("corrmon: feed: {e}");
+                }
+            }
             match ev {
                 Event::Section { record, .. } => self.sinks.section(&record)?,
                 Event::Alert(a) => {

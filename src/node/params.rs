@@ -106,6 +106,35 @@ impl Default for RecordParams {
     }
 }
 
+/// The maintenance feed (`src/feed/`): the store written before anything is published,
+/// and, optionally, webhook delivery and the HTTP API in the node's process.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedParams {
+    /// The store: `sqlite:PATH`, a path, or `postgres://...`; "" = no feed.
+    pub db: String,
+    /// Webhook endpoints file (YAML, see config/feed.yaml); "" = no delivery.
+    pub webhooks: String,
+    /// Serve the API at this address (e.g. 127.0.0.1:8686); "" = no API.
+    pub listen: String,
+    /// Bearer tokens of the API, one per line (also $CORRMON_FEED_TOKEN).
+    pub token_file: String,
+    /// How often delivery looks for new events, s.
+    pub poll_s: f64,
+}
+
+impl Default for FeedParams {
+    fn default() -> Self {
+        FeedParams {
+            db: String::new(),
+            webhooks: String::new(),
+            listen: String::new(),
+            token_file: String::new(),
+            poll_s: 0.5,
+        }
+    }
+}
+
 /// The node's parameters, validated.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -133,6 +162,7 @@ pub struct NodeParams {
     pub diagnostics_period_s: f64,
     /// A `log` filter (env_logger syntax), e.g. `info` or `corrmon=debug,rustdds=warn`.
     pub log_level: String,
+    pub feed: FeedParams,
 }
 
 impl Default for NodeParams {
@@ -151,6 +181,7 @@ impl Default for NodeParams {
             mode_cache: String::new(),
             diagnostics_period_s: 1.0,
             log_level: "info".into(),
+            feed: FeedParams::default(),
         }
     }
 }
@@ -272,6 +303,24 @@ impl NodeParams {
                     "{name} = {v}: expected a number >= 0 (0: no limit)"
                 ));
             }
+        }
+        if !(self.feed.poll_s.is_finite() && self.feed.poll_s > 0.0 && self.feed.poll_s <= 60.0) {
+            return Err(format!(
+                "feed.poll_s = {}: expected 0 < s <= 60",
+                self.feed.poll_s
+            ));
+        }
+        if !self.feed.listen.is_empty() && self.feed.listen.parse::<std::net::SocketAddr>().is_err()
+        {
+            return Err(format!(
+                "feed.listen = {:?}: expected IP:PORT like 127.0.0.1:8686, or \"\" for no API",
+                self.feed.listen
+            ));
+        }
+        if self.feed.db.is_empty()
+            && !(self.feed.webhooks.is_empty() && self.feed.listen.is_empty())
+        {
+            return Err("feed.webhooks / feed.listen: need feed.db (the store they read)".into());
         }
         if self.qos.depth == 0 || self.qos.alerts_depth == 0 {
             return Err("qos.depth and qos.alerts_depth: expected at least 1".into());

@@ -70,6 +70,9 @@ pub struct ReplayOptions {
     /// cache at start and matched by the judge; None switches mode matching off.
     pub modes: Option<crate::modes::ModesOptions>,
     pub monitor: MonitorOptions,
+    /// The maintenance feed's store (`sqlite:PATH`, a path, `postgres://…`): every alert,
+    /// withdrawal and section verdict written there before run.mcap (contract §5).
+    pub feed: Option<String>,
 }
 
 /// What a replay produced (the monitor's final state and the run's lines).
@@ -294,6 +297,16 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     } else {
         None
     };
+    let mut feed = match &opts.feed {
+        Some(url) => Some(crate::feed::FeedSink::new(
+            crate::feed::Store::open(url).map_err(|e| ReplayError::Output {
+                path: "--feed".into(),
+                message: e.to_string(),
+            })?,
+        )),
+        None => None,
+    };
+    let mut feed_error: Option<String> = None;
     let bar = outputs::progress_bar(opts.progress, bytes_total);
     let print = |s: &str| bar.suspend(|| eprintln!("{s}"));
 
@@ -325,6 +338,21 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                         wait: bool| {
             workers.turn(monitor, wait);
             while let Some(ev) = monitor.poll_event() {
+                // The feed's store first: nothing is published before it holds the event.
+                if let Some(f) = feed.as_mut() {
+                    let run = monitor.run_start_ns();
+                    let r = match &ev {
+                        Event::Alert(a) => f.alert(a, run).map(|_| ()),
+                        Event::Section { record, revision } => f.section(record, *revision, run),
+                        _ => Ok(()),
+                    };
+                    if let Err(e) = r {
+                        if feed_error.is_none() {
+                            print(&format!("error: feed: {e}"));
+                        }
+                        feed_error.get_or_insert(e.to_string());
+                    }
+                }
                 match ev {
                     Event::Warning(w) => {
                         print(&format!("warning: {w}"));
@@ -462,5 +490,11 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
         return Err(out_err(&mcap_path, e));
     }
     outputs::write_all(opts, &line, line_modes.as_ref(), &outcome)?;
+    if let (Some(e), Some(url)) = (feed_error, &opts.feed) {
+        return Err(out_err(
+            std::path::Path::new(url),
+            format!("feed store: {e}"),
+        ));
+    }
     Ok(outcome)
 }

@@ -38,6 +38,7 @@ fn replay_of(bag: &Path, line: &Path, out: &Path) -> ReplayOutcome {
         record: false,
         modes: None,
         monitor: Default::default(),
+        feed: None,
     })
     .unwrap()
 }

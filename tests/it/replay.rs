@@ -55,6 +55,7 @@ fn replay(bag: &Path, line: &Path, out: &Path) -> pipeline::ReplayOutcome {
         record: true,
         modes: None,
         monitor: Default::default(),
+        feed: None,
     };
     pipeline::replay(&opts).unwrap()
 }

@@ -477,8 +477,7 @@ mod checks {
                 ("src/lib.rs", LIB.to_string()),
                 (
                     "src/main.rs",
-                    "//! The binary.\n\nfn main() {\n    std::process::exit(2);\n}\n"
-                        .to_string(),
+                    "//! The binary.\n\nfn main() {\n    std::process::exit(2);\n}\n".to_string(),
                 ),
                 (
                     "src/dsp/simd.rs",
