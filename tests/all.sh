@@ -16,13 +16,17 @@
 #   CORRMON_REPLAY_LINE       line description for it      (default bags/demo_line.yaml)
 #   CORRMON_REQUIRE_RUN_MCAP  1: fail when no run.mcap can be had (instead of the reader test
 #                             being reported as skipped)
+#   CORRMON_REQUIRE_POSTGRES  1 (set here): the feed's PostgreSQL tests fail instead of skipping
+#                             when no server binary is installed (Debian's postgresql package;
+#                             the tests start a throwaway cluster of their own on 127.0.0.1)
 set -euo pipefail
+export CORRMON_REQUIRE_POSTGRES=${CORRMON_REQUIRE_POSTGRES:-1}
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ROOT=$(pwd)
 VENV="$ROOT/.venv"
 SYS_PYTHON=/usr/bin/python3
-APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux)
+APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux postgresql)
 STEPS_TOTAL=7
 step_no=0
 failed=()

@@ -21,3 +21,6 @@ mod tidy;
 // record_rotate: a rotating recording's bag directory read back file by file with the mcap crate;
 // copies taken while it is open (a kill -9) read with corrmon::ingest.
 mod record_rotate;
+// feed: the alert store on SQLite and a throwaway PostgreSQL cluster: idempotence, revisions,
+// eight concurrent writers, injection attempts, replay into a store twice.
+mod feed;
