@@ -97,7 +97,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$req_hash" ]; then
 else
     echo "requirements up to date"
 fi
-"$VENV/bin/python" -c 'import rosidl_adapter.parser, rosidl_parser.parser, em, catkin_pkg, rosbags, mcap_ros2, numpy, scipy, pytest, cyclonedds' ||
+"$VENV/bin/python" -c 'import rosidl_adapter.parser, rosidl_parser.parser, em, catkin_pkg, rosbags, mcap_ros2, numpy, scipy, pytest, cyclonedds, schemathesis' ||
     die "the venv cannot import the test dependencies"
 echo "$("$VENV/bin/python" --version), $(command -v rosidl || echo 'rosidl: missing')"
 
