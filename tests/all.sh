@@ -26,7 +26,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ROOT=$(pwd)
 VENV="$ROOT/.venv"
 SYS_PYTHON=/usr/bin/python3
-APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux postgresql)
+APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux postgresql python3-yaml)
 STEPS_TOTAL=7
 step_no=0
 failed=()

@@ -3,7 +3,7 @@
 Fails a seeded pseudo-random half of the requests (HTTP 503), checks every request's
 HMAC-SHA256 signature over the exact body with the shared secret (a bad one is answered
 401 and logged as such), and appends every request it accepted to a JSON-lines log:
-{"key", "section", "revision", "signature_ok"}. Usage: flaky_receiver.py PORT SECRET LOG SEED
+{"key", "section", "revision", "signature_ok"}. Usage: flaky_receiver.py PORT SECRET LOG SEED [--always-ok] (the benchmark's receiver)
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import sys
 def main() -> None:
     port, secret, log_path, seed = int(sys.argv[1]), sys.argv[2].encode(), sys.argv[3], int(sys.argv[4])
     rng = random.Random(seed)
+    fail_fraction = 0.0 if "--always-ok" in sys.argv[5:] else 0.5
     log = open(log_path, "a", buffering=1)
 
     class Handler(http.server.BaseHTTPRequestHandler):
@@ -32,7 +33,7 @@ def main() -> None:
             if not ok:
                 self._answer(401)
                 return
-            if rng.random() < 0.5:
+            if rng.random() < fail_fraction:
                 self._answer(503)
                 return
             doc = json.loads(body)
