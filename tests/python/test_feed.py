@@ -278,3 +278,52 @@ def test_openapi_document_is_served_and_fuzzing_finds_no_5xx(api, tmp_path):
         capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
+
+
+def events_by_place(db: Path) -> dict[tuple[str, str], list[tuple[int, int]]]:
+    """(section, rail) -> [(revision, level)] in store order, read with Python's sqlite3."""
+    con = sqlite3.connect(db)
+    out: dict[tuple[str, str], list[tuple[int, int]]] = {}
+    for sec, rail, rev, level in con.execute(
+        "SELECT section_id, rail, revision, level FROM alert_events ORDER BY seq"
+    ):
+        out.setdefault((sec, rail), []).append((rev, level))
+    con.close()
+    return out
+
+
+def test_live_node_feeds_the_store_like_replay(tmp_path, binary):
+    """`corrmon run` with `feed.db` (inside tests/netns.sh, fed by `corrmon play`) stores the
+    same alert events as `corrmon replay --feed` of the same bag, and its alerts standing at
+    the end (alerts.jsonl) are the latest revisions in the store."""
+    import nodekit
+
+    replay_db = tmp_path / "replay.db"
+    subprocess.run(
+        [binary, "replay", nodekit.DEMO_BAG, "--line", nodekit.DEMO_LINE, "--out", tmp_path / "replay",
+         "--modes", "off", "--quiet", "--feed", replay_db],
+        check=True, timeout=120,
+    )
+    node_db = tmp_path / "node.db"
+    out = tmp_path / "out"
+    params = nodekit.write_params(
+        tmp_path / "params.yaml", nodekit.DEMO_LINE, out, "reliable", feed=f'{{db: "sqlite:{node_db}"}}'
+    )
+    b = nodekit.binaries()
+    result = nodekit.run_scenario(
+        tmp_path, ["--params", str(params)], [[str(b["corrmon"]), "play", str(nodekit.DEMO_BAG), "--rate", "10"]]
+    )
+    nodekit.assert_clean_exit(result)
+    node = events_by_place(node_db)
+    assert node and node == events_by_place(replay_db)
+    con = sqlite3.connect(node_db)
+    latest = {
+        aid: level
+        for aid, level in con.execute(
+            "SELECT alert_id, level FROM alert_events e WHERE revision = "
+            "(SELECT MAX(revision) FROM alert_events f WHERE f.alert_id = e.alert_id)"
+        )
+    }
+    standing = {a["alert_id"]: a["level"] for a in nodekit.jsonl(out / "alerts.jsonl")}
+    assert standing and {k: v for k, v in latest.items() if v > 0} == standing
+    assert con.execute("SELECT COUNT(*) FROM verdicts").fetchone()[0] == len(nodekit.jsonl(out / "sections.jsonl"))
