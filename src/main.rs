@@ -80,6 +80,12 @@ enum Command {
         /// Do not write DIR/run.mcap (benchmarks).
         #[arg(long)]
         no_record: bool,
+        /// Ceiling of what one length declared in the bag (a chunk, compressed or not; a
+        /// record) may bring into memory at once, in MiB; a chunk above it is reported and
+        /// skipped.
+        #[arg(long, default_value_t = corrmon::ingest::DEFAULT_MAX_RECORD_BYTES >> 20,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        max_record_mb: u64,
         /// FE mode matching: `auto` computes (or loads from the cache) the sections' mode
         /// tables at start; `off` skips it (matched_mode stays null).
         #[arg(long, value_enum, default_value_t = ModesSwitch::Auto)]
@@ -130,6 +136,10 @@ enum Command {
         /// Print the dead letters (JSON lines) and exit.
         #[arg(long)]
         dead_letters: bool,
+        /// Line descriptions whose `coordinates:` give GeoJSON features their geometry
+        /// (repeatable; features of other lines carry the linear reference only).
+        #[arg(long, value_name = "LINE.yaml")]
+        line: Vec<PathBuf>,
     },
     /// Embedded FE solver: friction-coupled wheelset–track modes per section of a line.
     Modes {
@@ -225,6 +235,8 @@ enum Command {
 }
 
 struct FeedArgs {
+    lines: Vec<PathBuf>,
+    config: Option<PathBuf>,
     db: String,
     listen: String,
     token_file: Option<PathBuf>,
@@ -278,6 +290,19 @@ fn feed_command(a: FeedArgs) -> ExitCode {
         Some(Ok(e)) => e,
         None => Vec::new(),
     };
+    let mut lines = Vec::new();
+    if !a.lines.is_empty() {
+        let libs = match load_libs(a.config.as_deref()) {
+            Ok(l) => l,
+            Err(code) => return code,
+        };
+        for p in &a.lines {
+            match corrmon::config::Line::load(p, &libs) {
+                Ok(l) => lines.push(l),
+                Err(e) => return fail(&e),
+            }
+        }
+    }
     let tokens = match service::load_tokens(a.token_file.as_deref()) {
         Ok(t) => t,
         Err(e) => return fail(&e),
@@ -293,6 +318,7 @@ fn feed_command(a: FeedArgs) -> ExitCode {
         db: a.db,
         listen,
         tokens,
+        lines,
         endpoints,
         poll: std::time::Duration::from_secs_f64(a.poll_s),
         exit_when_drained: a.drain,
@@ -394,6 +420,7 @@ fn main() -> ExitCode {
             position_topic,
             quiet,
             no_record,
+            max_record_mb,
             modes,
             damping,
             cache,
@@ -441,6 +468,7 @@ fn main() -> ExitCode {
                 modes,
                 monitor: Default::default(),
                 feed: feed.clone(),
+                max_record_bytes: max_record_mb.saturating_mul(1 << 20),
             };
             match replay::replay(&opts) {
                 Ok(outcome) => {
@@ -477,7 +505,10 @@ fn main() -> ExitCode {
             poll_s,
             drain,
             dead_letters,
+            line,
         } => feed_command(FeedArgs {
+            lines: line,
+            config: cli.config.clone(),
             db,
             listen,
             token_file,

@@ -33,6 +33,8 @@ pub const MAX_LIMIT: i64 = 10_000;
 pub struct ApiState {
     pub store: Mutex<Store>,
     pub tokens: Vec<String>,
+    /// Line descriptions whose `coordinates:` place GeoJSON features (by `line_id`).
+    pub lines: Vec<crate::config::Line>,
     /// How often the SSE stream looks for new events.
     pub stream_poll: Duration,
 }
@@ -262,7 +264,7 @@ async fn alerts(
         Format::Csv => render_text("text/csv; charset=utf-8", export::alerts_csv(&rows)),
         Format::GeoJson => render_text(
             "application/geo+json",
-            export::alerts_geojson(&rows).to_string(),
+            export::alerts_geojson(&rows, &st.lines).to_string(),
         ),
     })
 }
@@ -300,7 +302,7 @@ async fn sections(
         Format::Csv => render_text("text/csv; charset=utf-8", export::verdicts_csv(&rows)),
         Format::GeoJson => render_text(
             "application/geo+json",
-            export::verdicts_geojson(&rows).to_string(),
+            export::verdicts_geojson(&rows, &st.lines).to_string(),
         ),
     })
 }

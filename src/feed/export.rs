@@ -6,6 +6,7 @@
 //! reference `line_id` + `chainage_start_m` / `chainage_end_m` in the properties.
 
 use super::store::{AlertRow, Verdict};
+use crate::config::Line;
 use serde_json::{json, Value};
 
 fn field(s: &str) -> String {
@@ -125,29 +126,50 @@ fn linear_ref(line_id: &str, start: Option<f64>, end: Option<f64>) -> Value {
     json!({"line_id": line_id, "chainage_start_m": start, "chainage_end_m": end})
 }
 
-pub fn alerts_geojson(rows: &[AlertRow]) -> Value {
+/// The geometry of a chainage span on the row's line, or null.
+fn geometry(lines: &[Line], line_id: &str, start: Option<f64>, end: Option<f64>) -> Value {
+    let (Some(line), Some(a), Some(b)) = (lines.iter().find(|l| l.line_id == line_id), start, end)
+    else {
+        return Value::Null;
+    };
+    if a == b {
+        return match line.position_at(a) {
+            Some((lon, lat)) => json!({"type": "Point", "coordinates": [lon, lat]}),
+            None => Value::Null,
+        };
+    }
+    match line.path_between(a.min(b), a.max(b)) {
+        Some(path) => json!({"type": "LineString",
+            "coordinates": path.iter().map(|(lon, lat)| json!([lon, lat])).collect::<Vec<_>>()}),
+        None => Value::Null,
+    }
+}
+
+pub fn alerts_geojson(rows: &[AlertRow], lines: &[Line]) -> Value {
     collection(
         rows.iter()
             .map(|r| {
                 let mut props = serde_json::to_value(r).unwrap_or(Value::Null);
                 props["linear_reference"] =
                     linear_ref(&r.line_id, r.chainage_start_m, r.chainage_end_m);
+                let g = geometry(lines, &r.line_id, r.chainage_start_m, r.chainage_end_m);
                 json!({"type": "Feature", "id": format!("{}:{}", r.alert_id, r.revision),
-                       "geometry": Value::Null, "properties": props})
+                       "geometry": g, "properties": props})
             })
             .collect(),
     )
 }
 
-pub fn verdicts_geojson(rows: &[Verdict]) -> Value {
+pub fn verdicts_geojson(rows: &[Verdict], lines: &[Line]) -> Value {
     collection(
         rows.iter()
             .map(|v| {
                 let mut props = serde_json::to_value(v).unwrap_or(Value::Null);
                 props["linear_reference"] =
                     linear_ref(&v.line_id, v.chainage_start_m, v.chainage_end_m);
+                let g = geometry(lines, &v.line_id, v.chainage_start_m, v.chainage_end_m);
                 json!({"type": "Feature", "id": format!("{}:{}:{}", v.line_id, v.section_id, v.rail),
-                       "geometry": Value::Null, "properties": props})
+                       "geometry": g, "properties": props})
             })
             .collect(),
     )

@@ -72,6 +72,8 @@ pub struct ServeOptions {
     /// Serve the API there (None: delivery only).
     pub listen: Option<SocketAddr>,
     pub tokens: Vec<String>,
+    /// Line descriptions for GeoJSON geometry (features of other lines: linear reference only).
+    pub lines: Vec<crate::config::Line>,
     pub endpoints: Vec<Endpoint>,
     /// How often the delivery looks for new events and the SSE stream for new rows.
     pub poll: Duration,
@@ -133,6 +135,7 @@ pub async fn serve_api(
     let state = Arc::new(super::api::ApiState {
         store: Mutex::new(store),
         tokens: opts.tokens.clone(),
+        lines: opts.lines.clone(),
         stream_poll: opts.poll.min(Duration::from_millis(500)),
     });
     let listener = tokio::net::TcpListener::bind(addr)
@@ -307,7 +310,10 @@ impl InProcess {
 }
 
 /// The service options of the node's `feed.*` parameters.
-pub fn node_options(p: &crate::node::params::FeedParams) -> Result<ServeOptions, ServiceError> {
+pub fn node_options(
+    p: &crate::node::params::FeedParams,
+    line: &crate::config::Line,
+) -> Result<ServeOptions, ServiceError> {
     let endpoints = if p.webhooks.is_empty() {
         Vec::new()
     } else {
@@ -330,6 +336,7 @@ pub fn node_options(p: &crate::node::params::FeedParams) -> Result<ServeOptions,
         db: p.db.clone(),
         listen,
         tokens,
+        lines: vec![line.clone()],
         endpoints,
         poll: Duration::from_secs_f64(p.poll_s),
         exit_when_drained: false,

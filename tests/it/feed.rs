@@ -123,6 +123,7 @@ fn replay_into_a_store_twice_duplicates_nothing_and_keeps_the_history() {
             modes: None,
             monitor: Default::default(),
             feed: Some(db.display().to_string()),
+            max_record_bytes: corrmon::ingest::DEFAULT_MAX_RECORD_BYTES,
         };
         outcome = Some(corrmon::replay::replay(&opts).unwrap());
     }

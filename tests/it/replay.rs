@@ -56,6 +56,7 @@ fn replay(bag: &Path, line: &Path, out: &Path) -> pipeline::ReplayOutcome {
         modes: None,
         monitor: Default::default(),
         feed: None,
+        max_record_bytes: corrmon::ingest::DEFAULT_MAX_RECORD_BYTES,
     };
     pipeline::replay(&opts).unwrap()
 }

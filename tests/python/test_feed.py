@@ -153,7 +153,8 @@ def api(binary, tmp_path_factory):
     tokens = d / "tokens"
     tokens.write_text(f"# API tokens\n{TOKEN}\n")
     p = subprocess.Popen(
-        [binary, "feed", "--db", db, "--listen", "127.0.0.1:0", "--token-file", tokens],
+        [binary, "feed", "--db", db, "--listen", "127.0.0.1:0", "--token-file", tokens,
+         "--line", REPO / "bags/demo_line.yaml"],
         stderr=subprocess.PIPE, text=True,
     )
     base = None
@@ -214,6 +215,24 @@ def test_api_auth_and_listings_agree_with_run_mcap(api):
     geo = json.loads(get(api, "/sections?format=geojson")[2])
     assert geo["type"] == "FeatureCollection" and len(geo["features"]) == len(secs)
     assert all(f["properties"]["linear_reference"]["chainage_start_m"] is not None for f in geo["features"])
+    # Geometry from the line file's coordinates (read here with PyYAML, interpolated here).
+    import yaml
+
+    pts = yaml.safe_load((REPO / "bags/demo_line.yaml").read_text())["coordinates"]
+
+    def at(ch: float) -> tuple[float, float]:
+        for a, b in zip(pts, pts[1:]):
+            if a["chainage_m"] <= ch <= b["chainage_m"]:
+                t = (ch - a["chainage_m"]) / (b["chainage_m"] - a["chainage_m"])
+                return (a["lon"] + t * (b["lon"] - a["lon"]), a["lat"] + t * (b["lat"] - a["lat"]))
+        raise AssertionError(ch)
+
+    for f in geo["features"]:
+        p, g = f["properties"], f["geometry"]
+        ends = [g["coordinates"]] if g["type"] == "Point" else [g["coordinates"][0], g["coordinates"][-1]]
+        want = [at(p["chainage_start_m"])] if g["type"] == "Point" else [at(p["chainage_start_m"]), at(p["chainage_end_m"])]
+        for e, w in zip(ends, want):
+            assert abs(e[0] - w[0]) < 1e-9 and abs(e[1] - w[1]) < 1e-9, (f["id"], e, w)
     hist = json.loads(get(api, "/sections/S02/history")[2])["history"]
     assert hist and all(h["section_id"] == "S02" for h in hist)
 
