@@ -505,9 +505,22 @@ impl Store {
     /// concurrent openers serialise on it).
     fn migrate(&mut self) -> Result<()> {
         let engine = self.engine();
-        self.db
-            .batch("CREATE TABLE IF NOT EXISTS schema_version (version BIGINT NOT NULL)")
-            .map_err(|m| self.err(m))?;
+        // Concurrent first openers of a PostgreSQL database race on the catalogue
+        // (a unique violation on pg_type): the loser tries again and finds the table.
+        let mut tries = 0;
+        loop {
+            match self
+                .db
+                .batch("CREATE TABLE IF NOT EXISTS schema_version (version BIGINT NOT NULL)")
+            {
+                Ok(()) => break,
+                Err(m) if self.db.is_conflict(&m) && tries < 20 => {
+                    tries += 1;
+                    std::thread::sleep(std::time::Duration::from_millis(5 * tries));
+                }
+                Err(m) => return Err(self.err(m)),
+            }
+        }
         for (i, m) in MIGRATIONS.iter().enumerate() {
             let version = i as i64 + 1;
             let sql = ddl(engine, m);
