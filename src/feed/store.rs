@@ -82,6 +82,9 @@ impl From<i64> for Val {
     }
 }
 
+/// The PostgreSQL advisory lock key that serialises migrations ("corrmon" in ASCII).
+const MIGRATION_LOCK: i64 = 0x636f_7272_6d6f_6e;
+
 /// Which engine a store runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Engine {
@@ -505,31 +508,34 @@ impl Store {
     /// concurrent openers serialise on it).
     fn migrate(&mut self) -> Result<()> {
         let engine = self.engine();
-        // Concurrent first openers of a PostgreSQL database race on the catalogue
-        // (a unique violation on pg_type): the loser tries again and finds the table.
-        let mut tries = 0;
-        loop {
-            match self
-                .db
-                .batch("CREATE TABLE IF NOT EXISTS schema_version (version BIGINT NOT NULL)")
-            {
-                Ok(()) => break,
-                Err(m) if self.db.is_conflict(&m) && tries < 20 => {
-                    tries += 1;
-                    std::thread::sleep(std::time::Duration::from_millis(5 * tries));
-                }
-                Err(m) => return Err(self.err(m)),
-            }
+        if engine == Engine::Postgres {
+            // Concurrent first openers would race on the catalogue (CREATE TABLE IF NOT
+            // EXISTS is not atomic there): one migrator at a time across processes, by a
+            // session-level advisory lock held until the schema is current.
+            self.db
+                .batch(&format!("SELECT pg_advisory_lock({MIGRATION_LOCK})"))
+                .map_err(|m| self.err(m))?;
         }
+        let done = self.migrate_locked(engine);
+        if engine == Engine::Postgres {
+            let unlocked = self
+                .db
+                .batch(&format!("SELECT pg_advisory_unlock({MIGRATION_LOCK})"))
+                .map_err(|m| self.err(m));
+            done?;
+            return unlocked;
+        }
+        done
+    }
+
+    fn migrate_locked(&mut self, engine: Engine) -> Result<()> {
+        self.db
+            .batch("CREATE TABLE IF NOT EXISTS schema_version (version BIGINT NOT NULL)")
+            .map_err(|m| self.err(m))?;
         for (i, m) in MIGRATIONS.iter().enumerate() {
             let version = i as i64 + 1;
             let sql = ddl(engine, m);
             self.transaction(|s| {
-                if engine == Engine::Postgres {
-                    // One migrator at a time across processes.
-                    s.db.batch("LOCK TABLE schema_version IN EXCLUSIVE MODE")
-                        .map_err(|m| s.err(m))?;
-                }
                 let have = s.query("SELECT MAX(version) FROM schema_version", &[])?;
                 let current = have.first().map(|r| r[0].int()).unwrap_or(0);
                 if current >= version {
