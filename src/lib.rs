@@ -41,6 +41,8 @@ pub mod report;
 
 pub mod replay;
 
+pub mod feed;
+
 pub mod node;
 
 pub mod sim;

@@ -17,14 +17,18 @@
 #   CORRMON_REQUIRE_RUN_MCAP  1: fail when no run.mcap can be had (instead of the reader test
 #                             being reported as skipped)
 #   CORRMON_REQUIRE_CHROMIUM  1 (set here): the report's browser test fails without chromium
+#   CORRMON_REQUIRE_POSTGRES  1 (set here): the feed's PostgreSQL tests fail instead of skipping
+#                             when no server binary is installed (Debian's postgresql package;
+#                             the tests start a throwaway cluster of their own on 127.0.0.1)
 set -euo pipefail
 export CORRMON_REQUIRE_CHROMIUM=${CORRMON_REQUIRE_CHROMIUM:-1}
+export CORRMON_REQUIRE_POSTGRES=${CORRMON_REQUIRE_POSTGRES:-1}
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ROOT=$(pwd)
 VENV="$ROOT/.venv"
 SYS_PYTHON=/usr/bin/python3
-APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux chromium)
+APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux chromium postgresql python3-yaml)
 STEPS_TOTAL=7
 step_no=0
 failed=()
@@ -95,7 +99,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$req_hash" ]; then
 else
     echo "requirements up to date"
 fi
-"$VENV/bin/python" -c 'import rosidl_adapter.parser, rosidl_parser.parser, em, catkin_pkg, rosbags, mcap_ros2, numpy, scipy, pytest, cyclonedds, websocket' ||
+"$VENV/bin/python" -c 'import rosidl_adapter.parser, rosidl_parser.parser, em, catkin_pkg, rosbags, mcap_ros2, numpy, scipy, pytest, cyclonedds, websocket, schemathesis' ||
     die "the venv cannot import the test dependencies"
 echo "$("$VENV/bin/python" --version), $(command -v rosidl || echo 'rosidl: missing')"
 
