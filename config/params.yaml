@@ -14,6 +14,8 @@ corrmon:
       alerts: /corrmon/alerts      # corrmon_msgs/msg/CorrugationAlert, out (reliable, transient local)
       diagnostics: /diagnostics    # diagnostic_msgs/msg/DiagnosticArray, out, every diagnostics_period_s
       spectra: /corrmon/section_spectra  # corrmon_msgs/msg/SectionSpectrum, out
+      spectrum_plot: /corrmon/spectrum_plot    # corrmon_msgs/msg/SpectrumPlot (Foxglove Plot panel), out
+      alerts_geojson: /corrmon/alerts_geojson  # foxglove_msgs/msg/GeoJSON (Map panel; line with coordinates), out
     qos:
       inputs: sensor_data          # sensor_data (best effort) | reliable
       depth: 1000                  # history depth of the input subscriptions

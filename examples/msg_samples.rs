@@ -15,7 +15,7 @@ use std::io::{self, BufRead, Write};
 
 use corrmon::msg::{
     decode, encode, AccelChunk, CorrugationAlert, DiagnosticArray, DiagnosticStatus, Header,
-    KeyValue, RosMessage, SectionSpectrum, Time, TrackPosition,
+    KeyValue, RosMessage, SectionSpectrum, SpectrumPlot, Time, TrackPosition,
 };
 use serde::{de::DeserializeOwned, Serialize};
 use serde_json::{json, Value};
@@ -265,6 +265,27 @@ fn samples() -> anyhow::Result<Vec<String>> {
                 level: 0,
             },
         )?,
+        sample_line("spectrum_plot_default", &SpectrumPlot::default())?,
+        sample_line(
+            "spectrum_plot_large",
+            &SpectrumPlot {
+                header: header(1_700_000_350, 250_000_000, ""),
+                line_id: "demo-line".into(),
+                section_id: "S02".into(),
+                passage: 1,
+                rail: "inner".into(),
+                sensor_id: "ab_w1_right".into(),
+                speed_mps: 18.86,
+                level: 3,
+                frequency_hz: (1..2_049).map(|k| 5.0 * k as f64).collect(),
+                time_psd_db: tone(2_048).iter().map(|x| 20.0 * x - 60.0).collect(),
+                wavelength_mm: (1..4_097).map(|k| 8192.0 / k as f64).collect(),
+                distance_psd_db: vec![-37.5, f32::NAN, f32::NEG_INFINITY],
+                peak_frequency_hz: vec![419.1],
+                peak_wavelength_mm: vec![45.0, 440.1],
+                peak_psd_db: vec![],
+            },
+        )?,
         sample_line("diagnostics_default", &DiagnosticArray::default())?,
         sample_line(
             "diagnostics_full",
@@ -343,6 +364,7 @@ fn decode_line(line: &str) -> Value {
         TrackPosition::TYPE_NAME => decode_as::<TrackPosition>(&bytes),
         CorrugationAlert::TYPE_NAME => decode_as::<CorrugationAlert>(&bytes),
         SectionSpectrum::TYPE_NAME => decode_as::<SectionSpectrum>(&bytes),
+        SpectrumPlot::TYPE_NAME => decode_as::<SpectrumPlot>(&bytes),
         DiagnosticArray::TYPE_NAME => decode_as::<DiagnosticArray>(&bytes),
         other => json!({"type": other, "error": "unknown message type"}),
     }

@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TrackPosition.msg"
   "msg/CorrugationAlert.msg"
   "msg/SectionSpectrum.msg"
+  "msg/SpectrumPlot.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -158,6 +158,34 @@ impl SectionSpectrum {
     pub const KIND_VEHICLE_SIGNATURE: u8 = 3;
 }
 
+/// `corrmon_msgs/msg/SpectrumPlot`: a SectionSpectrum's PSDs as x/y arrays in dB, for plotting
+/// tools (built by [`crate::report::foxglove::spectrum_plot`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SpectrumPlot {
+    pub header: Header,
+    pub line_id: String,
+    pub section_id: String,
+    pub passage: u32,
+    pub rail: String,
+    pub sensor_id: String,
+    pub speed_mps: f64,
+    pub level: u8,
+    pub frequency_hz: Vec<f64>,
+    pub time_psd_db: Vec<f32>,
+    pub wavelength_mm: Vec<f64>,
+    pub distance_psd_db: Vec<f32>,
+    pub peak_frequency_hz: Vec<f64>,
+    pub peak_wavelength_mm: Vec<f64>,
+    pub peak_psd_db: Vec<f64>,
+}
+
+/// `foxglove_msgs/msg/GeoJSON`: GeoJSON text (RFC 7946) for Foxglove's Map panel. The
+/// definition is the `foxglove_msgs` package's: one field, `string geojson`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GeoJson {
+    pub geojson: String,
+}
+
 /// `diagnostic_msgs/KeyValue`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct KeyValue {
@@ -203,6 +231,9 @@ const ACCEL_MSG: &str = include_str!("../msg/msg/AccelChunk.msg");
 const POSITION_MSG: &str = include_str!("../msg/msg/TrackPosition.msg");
 const ALERT_MSG: &str = include_str!("../msg/msg/CorrugationAlert.msg");
 const SPECTRUM_MSG: &str = include_str!("../msg/msg/SectionSpectrum.msg");
+const SPECTRUM_PLOT_MSG: &str = include_str!("../msg/msg/SpectrumPlot.msg");
+/// `foxglove_msgs/msg/GeoJSON` as the foxglove_msgs package defines it (its only field).
+const GEOJSON_MSG: &str = "# GeoJSON data, UTF-8 text\nstring geojson\n";
 const KEY_VALUE_MSG: &str = "string key\nstring value\n";
 const DIAG_STATUS_MSG: &str = "byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\n\
 byte level\nstring name\nstring message\nstring hardware_id\nKeyValue[] values\n";
@@ -254,6 +285,20 @@ impl RosMessage for SectionSpectrum {
     const TYPE_NAME: &'static str = "corrmon_msgs/msg/SectionSpectrum";
     fn schema_text() -> String {
         with_dependencies(SPECTRUM_MSG, &HEADER_DEPS)
+    }
+}
+
+impl RosMessage for SpectrumPlot {
+    const TYPE_NAME: &'static str = "corrmon_msgs/msg/SpectrumPlot";
+    fn schema_text() -> String {
+        with_dependencies(SPECTRUM_PLOT_MSG, &HEADER_DEPS)
+    }
+}
+
+impl RosMessage for GeoJson {
+    const TYPE_NAME: &'static str = "foxglove_msgs/msg/GeoJSON";
+    fn schema_text() -> String {
+        GEOJSON_MSG.to_string()
     }
 }
 

@@ -14,10 +14,13 @@
 //!   taken or not, so `depth` is the backlog the node may fall behind by without loss;
 //! - alerts: reliable, transient local, keep last `alerts_depth`: a maintenance subscriber
 //!   that joins late still gets the recent alerts;
-//! - diagnostics and spectra: reliable, volatile, keep last 10.
+//! - diagnostics, spectra and spectrum plots: reliable, volatile, keep last 10;
+//! - the standing alerts as GeoJSON: reliable, transient local, keep last 1 (a map that joins
+//!   late gets the line as it stands).
 
 use crate::msg::{
-    AccelChunk, CorrugationAlert, DiagnosticArray, RosMessage, SectionSpectrum, TrackPosition,
+    AccelChunk, CorrugationAlert, DiagnosticArray, GeoJson, RosMessage, SectionSpectrum,
+    SpectrumPlot, TrackPosition,
 };
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions};
@@ -28,6 +31,8 @@ impl ros2_client::Message for TrackPosition {}
 impl ros2_client::Message for CorrugationAlert {}
 impl ros2_client::Message for SectionSpectrum {}
 impl ros2_client::Message for DiagnosticArray {}
+impl ros2_client::Message for SpectrumPlot {}
+impl ros2_client::Message for GeoJson {}
 
 /// Errors of the DDS layer: one line saying what could not be made.
 #[derive(Debug, thiserror::Error)]

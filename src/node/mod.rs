@@ -35,9 +35,11 @@ use crate::buffers::BufferPool;
 use crate::config::{ConfigError, Libraries, Line};
 use crate::monitor::{Event, Input, Monitor, MonitorOptions, MonitorSetup};
 use crate::msg::{
-    AccelChunk, CorrugationAlert, DiagnosticArray, RosMessage, SectionSpectrum, TrackPosition,
+    AccelChunk, CorrugationAlert, DiagnosticArray, GeoJson, RosMessage, SectionSpectrum,
+    SpectrumPlot, TrackPosition,
 };
 use crate::record::rotate::{RotateOptions, RotatingRecorder};
+use crate::report::foxglove;
 use crate::workers::Workers;
 use health::Health;
 use params::{InputQos, NodeParams};
@@ -123,6 +125,8 @@ enum In {
 enum Out {
     Alert(Box<CorrugationAlert>),
     Spectrum(Box<SectionSpectrum>),
+    Plot(Box<SpectrumPlot>),
+    AlertsGeoJson(GeoJson),
     Diagnostics(Box<DiagnosticArray>),
     /// A line for `/rosout` (it also went to the `log` output).
     Rosout(ros2_client::ros2::LogLevel, String),
@@ -225,6 +229,9 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
         };
         r.set_qos(&p.topics.alerts, alerts)
             .map_err(|e| out_err(&dir, e))?;
+        let latest = QosProfile { depth: 1, ..alerts };
+        r.set_qos(&p.topics.alerts_geojson, latest)
+            .map_err(|e| out_err(&dir, e))?;
         Some(r)
     };
     let n_tables = mode_tables.iter().filter(|t| t.is_some()).count();
@@ -285,6 +292,7 @@ pub fn run(opts: RunOptions) -> Result<RunSummary, NodeError> {
                 out_dir,
                 line_id: line.line_id.clone(),
                 last_receive_ns: resumed.map(|s| s.last_receive_ns).unwrap_or(0),
+                standing: foxglove::StandingAlerts::new(&line),
                 report,
             }
             .run(in_rx)
@@ -355,6 +363,10 @@ async fn dds_main(
         dds::publisher::<SectionSpectrum>(&mut node, &p.topics.spectra, &dds::status_qos())?;
     let diag_pub =
         dds::publisher::<DiagnosticArray>(&mut node, &p.topics.diagnostics, &dds::status_qos())?;
+    let plot_pub =
+        dds::publisher::<SpectrumPlot>(&mut node, &p.topics.spectrum_plot, &dds::status_qos())?;
+    let geojson_pub =
+        dds::publisher::<GeoJson>(&mut node, &p.topics.alerts_geojson, &dds::alerts_qos(1))?;
     let last_input = Arc::new(Mutex::new(None::<tokio::time::Instant>));
     let accel_sub = Arc::new(accel_sub);
     let pos_sub = Arc::new(pos_sub);
@@ -388,6 +400,8 @@ async fn dds_main(
                     Out::Alert(a) => alerts_pub.async_publish(*a).await.map_err(|e| e.to_string()),
                     Out::Spectrum(s) => spectra_pub.async_publish(*s).await.map_err(|e| e.to_string()),
                     Out::Diagnostics(d) => diag_pub.async_publish(*d).await.map_err(|e| e.to_string()),
+                    Out::Plot(m) => plot_pub.async_publish(*m).await.map_err(|e| e.to_string()),
+                    Out::AlertsGeoJson(m) => geojson_pub.async_publish(m).await.map_err(|e| e.to_string()),
                     Out::Rosout(level, text) => {
                         ros2_client::rosout!(node, level, "{}", text);
                         Ok(())
@@ -435,6 +449,8 @@ async fn dds_main(
     drop(alerts_pub);
     drop(spectra_pub);
     drop(diag_pub);
+    drop(plot_pub);
+    drop(geojson_pub);
     drop(accel_sub);
     drop(pos_sub);
     drop(node);
@@ -456,6 +472,8 @@ struct MonitorLoop {
     out_dir: PathBuf,
     line_id: String,
     last_receive_ns: u64,
+    /// The alerts standing, for the GeoJSON topic (None: the line has no coordinates).
+    standing: Option<foxglove::StandingAlerts>,
     report: sinks::ReportState,
 }
 
@@ -613,12 +631,22 @@ impl MonitorLoop {
                             a.summary
                         );
                     }
+                    if let Some(map) = self.standing.as_mut() {
+                        let g = map.push(&a);
+                        let topic = self.params.topics.alerts_geojson.clone();
+                        self.record_output(&topic, now, &g, a.header.stamp.as_nanos());
+                        let _ = self.out.send(Out::AlertsGeoJson(g));
+                    }
                     let _ = self.out.send(Out::Alert(a));
                 }
                 Event::Spectrum(s) => {
                     self.report.spectra.keep(&s);
                     let topic = self.params.topics.spectra.clone();
                     self.record_output(&topic, now, &*s, s.header.stamp.as_nanos());
+                    let plot = foxglove::spectrum_plot(&s);
+                    let topic = self.params.topics.spectrum_plot.clone();
+                    self.record_output(&topic, now, &plot, plot.header.stamp.as_nanos());
+                    let _ = self.out.send(Out::Plot(Box::new(plot)));
                     let _ = self.out.send(Out::Spectrum(s));
                 }
                 Event::Warning(w) => {

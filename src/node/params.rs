@@ -45,6 +45,11 @@ pub struct TopicParams {
     pub alerts: String,
     pub diagnostics: String,
     pub spectra: String,
+    /// The spectra as x/y arrays for plotting tools (`corrmon_msgs/msg/SpectrumPlot`).
+    pub spectrum_plot: String,
+    /// The standing alerts as GeoJSON (`foxglove_msgs/msg/GeoJSON`), when the line has
+    /// coordinates.
+    pub alerts_geojson: String,
 }
 
 impl Default for TopicParams {
@@ -55,6 +60,8 @@ impl Default for TopicParams {
             alerts: "/corrmon/alerts".into(),
             diagnostics: "/diagnostics".into(),
             spectra: "/corrmon/section_spectra".into(),
+            spectrum_plot: "/corrmon/spectrum_plot".into(),
+            alerts_geojson: "/corrmon/alerts_geojson".into(),
         }
     }
 }
@@ -243,6 +250,8 @@ impl NodeParams {
             ("topics.alerts", &self.topics.alerts),
             ("topics.diagnostics", &self.topics.diagnostics),
             ("topics.spectra", &self.topics.spectra),
+            ("topics.spectrum_plot", &self.topics.spectrum_plot),
+            ("topics.alerts_geojson", &self.topics.alerts_geojson),
         ];
         for (name, t) in topics {
             if !t.starts_with('/') || t.len() < 2 || t.ends_with('/') || t.contains("//") {

@@ -20,8 +20,12 @@ use crate::judge::signatures::Signature;
 use crate::monitor::{
     Event, Input, Monitor, MonitorOptions, MonitorSetup, RunCounts, SectionRecord,
 };
-use crate::msg::{AccelChunk, CorrugationAlert, DiagnosticArray, SectionSpectrum, TrackPosition};
+use crate::msg::{
+    AccelChunk, CorrugationAlert, DiagnosticArray, GeoJson, SectionSpectrum, SpectrumPlot,
+    TrackPosition,
+};
 use crate::record::Recorder;
+use crate::report::foxglove;
 use crate::workers::Workers;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -32,6 +36,10 @@ pub const SPECTRA_TOPIC: &str = "/corrmon/section_spectra";
 pub const ALERTS_TOPIC: &str = "/corrmon/alerts";
 /// Diagnostics topic (contract §2).
 pub const DIAGNOSTICS_TOPIC: &str = "/diagnostics";
+/// The spectra as x/y arrays for plotting tools (`corrmon_msgs/msg/SpectrumPlot`).
+pub const SPECTRUM_PLOT_TOPIC: &str = "/corrmon/spectrum_plot";
+/// The standing alerts as GeoJSON (`foxglove_msgs/msg/GeoJSON`), when the line has coordinates.
+pub const ALERTS_GEOJSON_TOPIC: &str = "/corrmon/alerts_geojson";
 
 /// Errors of a replay, classified for exit codes by `main`.
 #[derive(Debug, thiserror::Error)]
@@ -197,7 +205,10 @@ enum ToRecord {
         raw: Vec<u8>,
     },
     Spectrum(Box<SectionSpectrum>),
+    Plot(Box<SpectrumPlot>),
     Alert(Box<CorrugationAlert>),
+    /// The standing alerts as GeoJSON, at the time of the alert that changed them.
+    AlertsGeoJson(u64, GeoJson),
     Diagnostics(Box<DiagnosticArray>),
 }
 
@@ -247,10 +258,15 @@ fn record_thread(
                     let t = m.header.stamp.as_nanos();
                     rec.write(SPECTRA_TOPIC, t, t, &*m)
                 }
+                ToRecord::Plot(m) => {
+                    let t = m.header.stamp.as_nanos();
+                    rec.write(SPECTRUM_PLOT_TOPIC, t, t, &*m)
+                }
                 ToRecord::Alert(m) => {
                     let t = m.header.stamp.as_nanos();
                     rec.write(ALERTS_TOPIC, t, t, &*m)
                 }
+                ToRecord::AlertsGeoJson(t, m) => rec.write(ALERTS_GEOJSON_TOPIC, t, t, &m),
                 ToRecord::Diagnostics(m) => {
                     let t = m.header.stamp.as_nanos();
                     rec.write(DIAGNOSTICS_TOPIC, t, t, &*m)
@@ -343,6 +359,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
     let mut to_record: Vec<ToRecord> = Vec::with_capacity(REC_BATCH);
     let mut decided: Vec<ToRecord> = Vec::new();
     let recording = recorder.is_some();
+    let mut standing = foxglove::StandingAlerts::new(&line);
     let mut recorder_back = None;
     std::thread::scope(|scope| {
         let rec_thread = recorder.map(|rec| {
@@ -383,10 +400,17 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutcome, ReplayError> {
                     Event::Spectrum(m) => {
                         outcome.spectra.keep(&m);
                         if recording {
+                            decided.push(ToRecord::Plot(Box::new(foxglove::spectrum_plot(&m))));
                             decided.push(ToRecord::Spectrum(m));
                         }
                     }
-                    Event::Alert(a) if recording => decided.push(ToRecord::Alert(a)),
+                    Event::Alert(a) if recording => {
+                        if let Some(map) = standing.as_mut() {
+                            let g = map.push(&a);
+                            decided.push(ToRecord::AlertsGeoJson(a.header.stamp.as_nanos(), g));
+                        }
+                        decided.push(ToRecord::Alert(a));
+                    }
                     _ => {}
                 }
             }

@@ -11,6 +11,7 @@
 //! Files: `html` (the page, its tables with `data-` attributes), `plots` (SVG charts drawn
 //! with `plotters`), `stripmap` (the line over chainage).
 
+pub mod foxglove;
 pub mod html;
 pub mod plots;
 pub mod stripmap;

@@ -60,6 +60,7 @@ def test_there_are_message_files():
         "AccelChunk.msg",
         "CorrugationAlert.msg",
         "SectionSpectrum.msg",
+        "SpectrumPlot.msg",
         "TrackPosition.msg",
     ]
 
@@ -109,11 +110,16 @@ def test_rust_regex_sees_every_struct():
         "TrackPosition",
         "CorrugationAlert",
         "SectionSpectrum",
+        "SpectrumPlot",
+        "GeoJson",
         "KeyValue",
         "DiagnosticStatus",
         "DiagnosticArray",
     }
     assert all(RUST_STRUCTS.values())
+    # foxglove_msgs/msg/GeoJSON (ros_foxglove_msgs/ros2/GeoJSON.msg of foxglove/schemas): one
+    # field, `string geojson`
+    assert RUST_STRUCTS["GeoJson"] == [("geojson", "string")]
     assert RUST_STRUCTS["Header"] == [("stamp", "builtin_interfaces/Time"), ("frame_id", "string")]
 
 

@@ -99,3 +99,14 @@ def test_rosbags_reads_the_recording_directory(recorded, store):
             reader.deserialize(raw, conn.msgtype)
             n += 1
     assert n == n_files > 0
+
+
+def test_the_recording_holds_the_foxglove_topics(recorded):
+    """The node records the plot-ready spectra and the GeoJSON alert states as replay does
+    (the same checks as tests/python/test_foxglove.py)."""
+    import test_foxglove as fx
+
+    d, alerts = recorded
+    got = fx.read_topics(sorted(d.glob("*.mcap")), {fx.SPECTRA, fx.PLOT, fx.ALERTS, fx.GEOJSON})
+    assert fx.check_spectrum_plots(got[fx.SPECTRA], got[fx.PLOT]) > 0
+    assert fx.check_geojson(nodekit.DEMO_LINE, got[fx.ALERTS], got[fx.GEOJSON], alerts) > 0
