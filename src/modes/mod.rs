@@ -89,6 +89,7 @@ const MODEL_SOURCES: &[(&str, &str)] = &[
     ("modes/inputs.rs", include_str!("../modes/inputs.rs")),
     ("modes/mod.rs", include_str!("../modes/mod.rs")),
     ("modes/mtx.rs", include_str!("../modes/mtx.rs")),
+    ("modes/sweep.rs", include_str!("../modes/sweep.rs")),
 ];
 
 /// MODEL_VERSION and the hash of [`MODEL_SOURCES`] (computed once).

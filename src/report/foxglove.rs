@@ -12,31 +12,36 @@
 //! Role: pure transform — messages in, messages out; no file, no clock.
 
 use super::stripmap::level_hex;
+use super::{reduce, Curve};
 use crate::config::Line;
 use crate::judge::Level;
 use crate::msg::{CorrugationAlert, GeoJson, SectionSpectrum, SpectrumPlot};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 
-/// The bins `k · bin` (k ≥ 1) of `values` that hold power, as (x = `to_x(k · bin)`, dB).
-fn db_bins(values: &[f32], bin: f64, to_x: impl Fn(f64) -> f64) -> (Vec<f64>, Vec<f32>) {
-    if !(bin.is_finite() && bin > 0.0) {
-        return (Vec::new(), Vec::new());
-    }
-    values
-        .iter()
-        .enumerate()
-        .skip(1)
-        .filter(|(_, &v)| v.is_finite() && v > 0.0)
-        .map(|(k, &v)| (to_x(k as f64 * bin), (10.0 * (v as f64).log10()) as f32))
+/// Wavelengths the distance arrays cover (mm): the report's distance plot, around the
+/// corrugation band of 20–1000 mm.
+pub const WAVELENGTH_RANGE_MM: (f64, f64) = (10.0, 2000.0);
+
+/// A reduced curve's points with x in `range`, as (x, dB) arrays.
+fn arrays(c: Curve, range: (f64, f64)) -> (Vec<f64>, Vec<f32>) {
+    c.points
+        .into_iter()
+        .filter(|(x, _)| (range.0..=range.1).contains(x))
+        .map(|(x, y)| (x, y as f32))
         .unzip()
 }
 
-/// The plot-ready form of one spectrum message.
+/// The plot-ready form of one spectrum message: both PSDs reduced as the report's curves are
+/// ([`reduce`]: at most [`super::KEPT_POINTS`] points, each the maximum of a log-spaced group
+/// of bins, so a narrow peak keeps its height), x ascending.
 pub fn spectrum_plot(m: &SectionSpectrum) -> SpectrumPlot {
-    let (frequency_hz, time_psd_db) = db_bins(&m.time_psd, m.time_bin_hz, |f| f);
-    let (wavelength_mm, distance_psd_db) =
-        db_bins(&m.distance_psd, m.distance_bin_per_m, |n| 1000.0 / n);
+    let all = (f64::NEG_INFINITY, f64::INFINITY);
+    let (frequency_hz, time_psd_db) = arrays(reduce(&m.time_psd, m.time_bin_hz, |f| f), all);
+    let (wavelength_mm, distance_psd_db) = arrays(
+        reduce(&m.distance_psd, m.distance_bin_per_m, |n| 1000.0 / n),
+        WAVELENGTH_RANGE_MM,
+    );
     SpectrumPlot {
         header: m.header.clone(),
         line_id: m.line_id.clone(),
@@ -155,12 +160,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn db_bins_skip_dc_and_empty_bins_and_keep_the_pairs_aligned() {
-        let (x, y) = db_bins(&[5.0, 1.0, 0.0, 100.0, f32::NAN], 2.0, |f| f);
-        assert_eq!(x, vec![2.0, 6.0]);
-        assert_eq!(y, vec![0.0, 20.0]);
-        let (x, _) = db_bins(&[1.0, 1.0, 1.0], 0.5, |n| 1000.0 / n);
-        assert_eq!(x, vec![2000.0, 1000.0]);
-        assert!(db_bins(&[1.0, 1.0], 0.0, |f| f).0.is_empty());
+    fn plot_arrays_keep_the_range_and_pair_lengths() {
+        let m = SectionSpectrum {
+            time_bin_hz: 2.0,
+            time_psd: vec![5.0, 1.0, 0.0, 100.0, f32::NAN],
+            distance_bin_per_m: 0.25,
+            distance_psd: vec![1.0, 1.0, 3.0, 2.0],
+            ..Default::default()
+        };
+        let p = spectrum_plot(&m);
+        assert_eq!(p.frequency_hz, vec![2.0, 6.0]);
+        assert_eq!(p.time_psd_db, vec![0.0, 20.0]);
+        // bins 1..3 of 0.25 /m: 4000, 2000, 1333 mm; 4000 is outside 10 mm - 2 m, and bins 2
+        // and 3 share a group (log spacing), of which bin 2 is the larger
+        assert_eq!(p.wavelength_mm, vec![2000.0]);
+        assert_eq!(p.distance_psd_db, vec![(10.0 * 3f64.log10()) as f32]);
+        let empty = spectrum_plot(&SectionSpectrum::default());
+        assert!(empty.frequency_hz.is_empty() && empty.wavelength_mm.is_empty());
     }
 }

@@ -46,6 +46,8 @@ SRV_TEXTS = {
         "uint64 DEPTH_RECURSIVE=0\nstring[] prefixes\nuint64 depth\n"
     ),
     "rcl_interfaces/srv/ListParameters_Response": "rcl_interfaces/ListParametersResult result\n",
+    # foxglove_msgs/msg/GeoJSON (ros_foxglove_msgs/ros2/GeoJSON.msg of foxglove/schemas)
+    "foxglove_msgs/msg/GeoJSON": "string geojson\n",
 }
 
 # rcl_interfaces/msg/ParameterType
@@ -79,7 +81,7 @@ _BASE_IDL = {
 @lru_cache(maxsize=1)
 def typestore():
     """rosbags' ROS 2 Jazzy store (the distribution the node is built for: 16-byte Gids) plus
-    corrmon_msgs parsed from msg/msg and the service halves of SRV_TEXTS."""
+    corrmon_msgs parsed from msg/msg and the service halves and other types of SRV_TEXTS."""
     store = get_typestore(Stores.ROS2_JAZZY)
     types = {}
     for p in sorted(MSG_DIR.glob("*.msg")):

@@ -8,7 +8,8 @@ else:
 
 Steps:
 1. the peer's readers (`/corrmon/alerts` reliable + transient local, `/diagnostics`,
-   `ros_discovery_info`) and writers (`/corrmon/accel`, `/corrmon/position`: reliable,
+   `ros_discovery_info`, the Foxglove topics `/corrmon/spectrum_plot` and
+   `/corrmon/alerts_geojson`) and writers (`/corrmon/accel`, `/corrmon/position`: reliable,
    volatile, keep all) are made, and the bag's input messages decoded (mcap +
    mcap-ros2-support) into the IDL mirrors;
 2. `corrmon run --params P.yaml` starts; the peer waits until its writers have matched the
@@ -51,6 +52,8 @@ POSITION_TYPE = "corrmon_msgs/msg/TrackPosition"
 ALERT_TYPE = "corrmon_msgs/msg/CorrugationAlert"
 DIAG_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 DISCOVERY_TYPE = "rmw_dds_common/msg/ParticipantEntitiesInfo"
+PLOT_TYPE = "corrmon_msgs/msg/SpectrumPlot"
+GEOJSON_TYPE = "foxglove_msgs/msg/GeoJSON"
 
 MATCH_TIMEOUT_S = 60.0
 QUIET_TIMEOUT_S = 90.0
@@ -267,8 +270,12 @@ def scenario(args, result: dict) -> None:
         dp_.qos(reliable=True, transient_local=True, depth=100),
         dds_name="ros_discovery_info",
     )
+    plots = dp_.reader(participant, "/corrmon/spectrum_plot", PLOT_TYPE, dp_.qos(depth=None))
+    geojson = dp_.reader(participant, "/corrmon/alerts_geojson", GEOJSON_TYPE, alerts_q)
     collector.add("alerts", alerts, ALERT_TYPE)
     collector.add("diagnostics", diags, DIAG_TYPE)
+    collector.add("plots", plots, PLOT_TYPE)
+    collector.add("geojson", geojson, GEOJSON_TYPE)
     collector.add("discovery", disc, DISCOVERY_TYPE)
     in_q = dp_.qos(reliable=True, transient_local=False, depth=None, max_blocking_s=10.0)
     writers = {
@@ -294,6 +301,8 @@ def scenario(args, result: dict) -> None:
                 all(len(w.get_matched_subscriptions()) >= 1 for w in writers.values())
                 and len(alerts.get_matched_publications()) >= 1
                 and len(diags.get_matched_publications()) >= 1
+                and len(plots.get_matched_publications()) >= 1
+                and len(geojson.get_matched_publications()) >= 1
             )
 
         if not dp_.wait_until(lambda: matched() or node.poll() is not None, MATCH_TIMEOUT_S) or not matched():
@@ -393,7 +402,7 @@ def scenario(args, result: dict) -> None:
         node_err.close()
         node_out.close()
         result["node"] = {"rc": rc}
-        for name in ("alerts", "late_alerts", "diagnostics", "discovery"):
+        for name in ("alerts", "late_alerts", "diagnostics", "discovery", "plots", "geojson"):
             result[name] = collector.get(name)
         result["collector_errors"] = collector.errors
 

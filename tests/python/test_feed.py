@@ -164,9 +164,13 @@ def api(binary, tmp_path_factory):
             base = line.strip().split("API on ")[1]
             break
     assert base, "no API address on stderr"
-    yield {"base": base, "out": d / "out", "proc": p}
-    p.send_signal(signal.SIGTERM)
-    assert p.wait(timeout=10) == 0
+    try:
+        yield {"base": base, "out": d / "out", "proc": p}
+    finally:
+        p.send_signal(signal.SIGTERM)
+        rc = p.wait(timeout=10)
+        p.stderr.close()
+    assert rc == 0
 
 
 def get(api, path: str, token: str | None = TOKEN, headers: dict | None = None):

@@ -1,9 +1,9 @@
 """Issue 20 item 3: the Foxglove-ready topics of the recordings, read with independent readers.
 
 - `/corrmon/spectrum_plot` (corrmon_msgs/msg/SpectrumPlot): for every `/corrmon/section_spectra`
-  message one plot message of the same passage, rail and sensor whose x arrays are the bins
-  k * bin (k >= 1) that hold power and whose y arrays are 10 lg of the contract message's PSD
-  there, computed here from the SectionSpectrum itself;
+  message one plot message of the same passage, rail and sensor whose curves are its PSDs in
+  dB reduced by max-hold (checked against the SectionSpectrum's own arrays by the envelope
+  properties of such a reduction, not by re-running corrmon's grouping);
 - `/corrmon/alerts_geojson` (foxglove_msgs/msg/GeoJSON, schema = the foxglove_msgs package's
   one field `string geojson`): one message per alert event, each a FeatureCollection of the
   alerts standing after it (a withdrawal removes its alert), placed along the line by its own
@@ -53,20 +53,41 @@ def _key(m) -> tuple:
     return (m.section_id, m.passage, m.rail, m.sensor_id)
 
 
-def _db_bins(values, bin_width: float, to_x):
+def check_reduced(xs, ys, values, bin_width: float, to_x, lo=-np.inf, hi=np.inf, what=""):
+    """A curve reduced by max-hold over groups of bins, checked without its grouping rule:
+    every point is a bin of the PSD (x = to_x(k * bin), y = 10 lg PSD[k]), x ascending, at
+    most 600 points; the largest bin in [lo, hi] is a point; every bin with power that lies
+    between two neighbouring points is no higher than the higher of the two (it was in the
+    group of one of them)."""
     v = np.asarray(values, dtype=np.float64)
     k = np.arange(len(v))
-    keep = (k >= 1) & np.isfinite(v) & (v > 0)
-    return to_x(k[keep] * bin_width), 10.0 * np.log10(v[keep])
+    with np.errstate(divide="ignore"):
+        x_all = to_x(k * bin_width)
+    ok = (k >= 1) & np.isfinite(v) & (v > 0) & (x_all >= lo) & (x_all <= hi)
+    xs, ys = np.asarray(xs, dtype=np.float64), np.asarray(ys, dtype=np.float64)
+    assert len(xs) == len(ys) and 100 < len(xs) <= 600, f"{what}: {len(xs)} points"
+    assert np.all(np.diff(xs) > 0), f"{what}: x not ascending"
+    order = np.argsort(x_all[ok])
+    bx, bdb = x_all[ok][order], 10.0 * np.log10(v[ok][order])
+    idx = np.searchsorted(bx, xs)
+    idx = np.clip(idx, 0, len(bx) - 1)
+    np.testing.assert_allclose(bx[idx], xs, rtol=1e-12, err_msg=f"{what}: x off the bins")
+    np.testing.assert_allclose(ys, bdb[idx], atol=1e-4, err_msg=f"{what}: y off the PSD")
+    assert np.isclose(ys.max(), bdb.max(), atol=1e-4), f"{what}: the highest bin is missing"
+    for a, b in zip(idx, idx[1:]):
+        between = bdb[a + 1 : b]
+        if len(between):
+            assert between.max() <= max(bdb[a], bdb[b]) + 1e-9, f"{what}: a skipped bin stands higher"
+    return bx, bdb
 
 
 def check_spectrum_plots(spectra: list, plots: list) -> int:
-    """Every spectrum has one plot message equal to what its PSDs give; returns the count."""
+    """Every spectrum has one plot message with its PSDs reduced; returns the count."""
     assert spectra, "no spectra recorded"
     assert {p[0] for p in plots} == {"corrmon_msgs/msg/SpectrumPlot"}
     by_key = {}
     for _, _, _, p in plots:
-        assert _key(p) not in by_key or by_key[_key(p)] is None, f"two plots for {_key(p)}"
+        assert _key(p) not in by_key, f"two plots for {_key(p)}"
         by_key[_key(p)] = p
     assert len(by_key) == len(spectra) == len(plots)
     for _, _, _, s in spectra:
@@ -75,20 +96,19 @@ def check_spectrum_plots(spectra: list, plots: list) -> int:
             s.header.stamp.sec, s.header.stamp.nanosec)
         assert (p.line_id, p.level) == (s.line_id, s.level)
         assert p.speed_mps == s.speed_mps
-        f, t_db = _db_bins(s.time_psd, s.time_bin_hz, lambda x: x)
-        assert len(f) > 100, f"{_key(s)}: a time PSD of {len(f)} bins"
-        np.testing.assert_allclose(np.asarray(p.frequency_hz), f, rtol=1e-12)
-        np.testing.assert_allclose(np.asarray(p.time_psd_db), t_db, atol=1e-4)
-        w, d_db = _db_bins(s.distance_psd, s.distance_bin_per_m, lambda n: 1000.0 / n)
-        np.testing.assert_allclose(np.asarray(p.wavelength_mm), w, rtol=1e-12)
-        np.testing.assert_allclose(np.asarray(p.distance_psd_db), d_db, atol=1e-4)
+        check_reduced(p.frequency_hz, p.time_psd_db, s.time_psd, s.time_bin_hz,
+                      lambda f: f, what=f"{_key(s)} time")  # fmt: skip
+        # the distance arrays: wavelengths 10 mm to 2 m (contract §2)
+        check_reduced(p.wavelength_mm, p.distance_psd_db, s.distance_psd, s.distance_bin_per_m,
+                      lambda n: 1000.0 / n, 10.0, 2000.0, what=f"{_key(s)} distance")  # fmt: skip
         assert list(p.peak_frequency_hz) == list(s.peak_frequency_hz)
         assert list(p.peak_wavelength_mm) == list(s.peak_wavelength_mm)
         assert list(p.peak_psd_db) == list(s.peak_psd_db)
-        # the strongest peak sits on the plotted curve (within the bin it was found in)
+        # the strongest peak is on the plotted curve, at its height
         if len(s.peak_frequency_hz):
+            f = np.asarray(p.frequency_hz)
             i = int(np.argmin(np.abs(f - s.peak_frequency_hz[0])))
-            assert abs(f[i] - s.peak_frequency_hz[0]) <= s.time_bin_hz
+            assert abs(f[i] - s.peak_frequency_hz[0]) <= 2 * s.time_bin_hz
     return len(plots)
 
 

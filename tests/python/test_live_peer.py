@@ -164,6 +164,7 @@ def live(request, corrmon, tmp_path_factory):
         "replay_alerts": _jsonl(replay_out / "alerts.jsonl"),
         "replay_sections": _jsonl(replay_out / "sections.jsonl"),
         "replay_published": replay_alerts_published,
+        "line": line,
     }
 
 
@@ -292,6 +293,29 @@ def test_node_output_files_equal_replay(live):
 
     assert strip(_jsonl(live["node_out"] / "alerts.jsonl")) == strip(live["replay_alerts"])
     assert strip(_jsonl(live["node_out"] / "sections.jsonl")) == strip(live["replay_sections"])
+
+
+def test_foxglove_topics_received(live):
+    """/corrmon/spectrum_plot: one message per section record of the node's sections.jsonl,
+    its array pairs of one length; /corrmon/alerts_geojson (when the line has coordinates):
+    one message per alert received, the last one's features = the alerts standing."""
+    plots = [row["msg"] for row in _rows(live, "plots")]
+    records = _jsonl(live["node_out"] / "sections.jsonl")
+    key = lambda m: (m["section_id"], m["passage"], m["rail"], m["sensor_id"])  # noqa: E731
+    assert sorted(key(p) for p in plots) == sorted(key(r) for r in records)
+    for p in plots:
+        assert len(p["frequency_hz"]) == len(p["time_psd_db"]) > 100
+        assert len(p["wavelength_mm"]) == len(p["distance_psd_db"]) > 100
+    geo = [json.loads(row["msg"]["geojson"]) for row in _rows(live, "geojson")]
+    alerts = [row["msg"] for row in _rows(live, "alerts")]
+    if "coordinates" not in YAML(typ="safe").load(live["line"].read_text()):
+        assert geo == []
+        return
+    assert len(geo) == len(alerts) > 0
+    assert [g["properties"]["event_alert_id"] for g in geo] == [a["alert_id"] for a in alerts]
+    standing = {a["alert_id"] for a in live["replay_alerts"]}
+    assert {f["id"] for f in geo[-1]["features"]} == standing
+    assert all(f["geometry"]["type"] == "LineString" for f in geo[-1]["features"])
 
 
 # ---------------------------------------------------------------- (b) /diagnostics
