@@ -44,7 +44,11 @@ fn first_messages(bag: &Path, n: usize, samples: usize) -> Result<Vec<Received>>
     Ok(out)
 }
 
-fn write_mcap(path: &Path, msgs: &[Received], compression: Option<mcap::Compression>) -> Result<()> {
+fn write_mcap(
+    path: &Path,
+    msgs: &[Received],
+    compression: Option<mcap::Compression>,
+) -> Result<()> {
     let mut rec = Recorder::create(path, compression)?;
     for m in msgs {
         match &m.frame {
@@ -80,7 +84,11 @@ fn write_db3(path: &Path, msgs: &[Received]) -> Result<()> {
         )?;
     }
     for m in msgs {
-        let topic_id = if matches!(m.frame, Frame::Accel(_)) { 1 } else { 2 };
+        let topic_id = if matches!(m.frame, Frame::Accel(_)) {
+            1
+        } else {
+            2
+        };
         conn.execute(
             "INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
             rusqlite::params![topic_id, m.log_time_ns as i64, m.raw],
@@ -191,8 +199,16 @@ fn main() -> Result<()> {
     let more = first_messages(bag, 40, 64)?;
     let d = dir("mcap_replay")?;
     write_mcap(&d.join("few_plain.mcap"), &few, None)?;
-    write_mcap(&d.join("few_zstd.mcap"), &few, Some(mcap::Compression::Zstd))?;
-    write_mcap(&d.join("more_zstd.mcap"), &more, Some(mcap::Compression::Zstd))?;
+    write_mcap(
+        &d.join("few_zstd.mcap"),
+        &few,
+        Some(mcap::Compression::Zstd),
+    )?;
+    write_mcap(
+        &d.join("more_zstd.mcap"),
+        &more,
+        Some(mcap::Compression::Zstd),
+    )?;
     let d = dir("db3")?;
     write_db3(&d.join("few.db3"), &few)?;
     let d = dir("rosbag2_metadata")?;

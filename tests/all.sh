@@ -5,7 +5,7 @@
 # missing (Debian's ROS 2 IDL tools, iproute2 and chromium through apt; a venv at .venv with
 # tests/requirements.txt), then runs, in one cargo profile (release):
 #   cargo fmt --check; cargo clippy --release --all-targets -D warnings; cargo test --release;
-#   pytest tests/python.
+#   pytest tests/python; the fuzz targets (fuzz/) briefly, when the nightly toolchain is there.
 # Every check step runs even when an earlier one failed; the exit status is non-zero if any
 # failed. Idempotent; with everything installed the set-up steps take about a second.
 #
@@ -20,6 +20,10 @@
 #   CORRMON_REQUIRE_POSTGRES  1 (set here): the feed's PostgreSQL tests fail instead of skipping
 #                             when no server binary is installed (Debian's postgresql package;
 #                             the tests start a throwaway cluster of their own on 127.0.0.1)
+#   CORRMON_FUZZ_SECONDS      seconds each fuzz target runs (default 15; 0 skips the step)
+#   CORRMON_FUZZ_TARGET_DIR   the fuzz build's target directory (default
+#                             ~/.cache/corrmon/fuzz-target: kept between runs on one machine,
+#                             so a run rebuilds only what changed)
 set -euo pipefail
 export CORRMON_REQUIRE_CHROMIUM=${CORRMON_REQUIRE_CHROMIUM:-1}
 export CORRMON_REQUIRE_POSTGRES=${CORRMON_REQUIRE_POSTGRES:-1}
@@ -29,10 +33,13 @@ ROOT=$(pwd)
 VENV="$ROOT/.venv"
 SYS_PYTHON=/usr/bin/python3
 APT_PACKAGES=(python3-rosidl rosidl-tools python3-empy python3-catkin-pkg python3-venv iproute2 util-linux chromium postgresql python3-yaml)
-STEPS_TOTAL=7
+STEPS_TOTAL=8
 step_no=0
 failed=()
 passed=()
+skipped=()
+# A check step sets this to a reason to be reported skipped instead of ok.
+step_skipped=
 
 header() {
     step_no=$((step_no + 1))
@@ -45,7 +52,13 @@ check() {
     shift
     header "$name"
     local t0=$SECONDS
+    step_skipped=
     if "$@"; then
+        if [ -n "$step_skipped" ]; then
+            skipped+=("$name")
+            printf -- '--- skipped: %s (%s)\n' "$name" "$step_skipped"
+            return
+        fi
         passed+=("$name")
         printf -- '--- ok: %s (%ds)\n' "$name" $((SECONDS - t0))
     else
@@ -153,7 +166,54 @@ run_pytest() {
 }
 check "pytest tests/python" run_pytest
 
+# The fuzz targets (fuzz/, cargo-fuzz), each for a bounded time from seeds made afresh
+# (scripts/fuzz_seeds.sh); fails when a target finds a crash, a timeout or an out-of-memory
+# input (kept under out/fuzz/artifacts/). Skipped without the nightly toolchain.
+run_fuzz() {
+    local secs=${CORRMON_FUZZ_SECONDS:-15}
+    if [ "$secs" = 0 ]; then
+        step_skipped="CORRMON_FUZZ_SECONDS=0"
+        return 0
+    fi
+    if ! rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+        step_skipped="no nightly toolchain in rustup toolchain list"
+        return 0
+    fi
+    if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+        echo "installing cargo-fuzz"
+        cargo install cargo-fuzz --locked --quiet || return 1
+    fi
+    local target_dir=${CORRMON_FUZZ_TARGET_DIR:-$HOME/.cache/corrmon/fuzz-target}
+    local out="$ROOT/out/fuzz"
+    rm -rf "$out"
+    mkdir -p "$out/artifacts"
+    bash scripts/fuzz_seeds.sh "$out/corpus" >"$out/seeds.log" 2>&1 || { cat "$out/seeds.log"; return 1; }
+    local t0=$SECONDS
+    (cd fuzz && cargo +nightly fuzz build -a --target-dir "$target_dir") >"$out/build.log" 2>&1 ||
+        { tail -n 30 "$out/build.log"; return 1; }
+    echo "built the fuzz targets in $((SECONDS - t0)) s (log: out/fuzz/build.log)"
+    local rc=0 t
+    for t in $(cd fuzz && cargo +nightly fuzz list); do
+        mkdir -p "$out/artifacts/$t"
+        if (cd fuzz && cargo +nightly fuzz run -a --target-dir "$target_dir" "$t" "$out/corpus/$t" -- \
+            -max_total_time="$secs" -rss_limit_mb=1024 -malloc_limit_mb=512 -timeout=10 \
+            -artifact_prefix="$out/artifacts/$t/" -print_final_stats=1) >"$out/$t.log" 2>&1; then
+            printf '  %-18s %s\n' "$t" "$(grep -Eo '(cov|ft|corp|exec/s|rss): [^ ]+' "$out/$t.log" | tail -n 5 | tr '\n' ' ')$(grep -Eo 'Done [0-9]+ runs' "$out/$t.log" | tail -n 1)"
+        else
+            rc=1
+            printf '  %-18s FAILED (log out/fuzz/%s.log):\n' "$t" "$t"
+            grep -E 'panicked|ERROR: libFuzzer|SUMMARY|Test unit written' "$out/$t.log" | head -n 8 | sed 's/^/    /'
+        fi
+    done
+    return "$rc"
+}
+check "fuzz targets (cargo +nightly fuzz, ${CORRMON_FUZZ_SECONDS:-15} s each)" run_fuzz
+
 printf '\n==> summary: %d step(s) ok' "${#passed[@]}"
+if ((${#skipped[@]})); then
+    printf ', %d skipped:' "${#skipped[@]}"
+    printf ' [%s]' "${skipped[@]}"
+fi
 if ((${#failed[@]})); then
     printf ', %d FAILED:' "${#failed[@]}"
     printf ' [%s]' "${failed[@]}"

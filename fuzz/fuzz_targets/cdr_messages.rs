@@ -5,8 +5,7 @@
 #![no_main]
 
 use corrmon::msg::{
-    decode, encode, AccelChunk, CorrugationAlert, DiagnosticArray, SectionSpectrum,
-    TrackPosition,
+    decode, encode, AccelChunk, CorrugationAlert, DiagnosticArray, SectionSpectrum, TrackPosition,
 };
 use serde::{de::DeserializeOwned, Serialize};
 
@@ -16,7 +15,11 @@ fn check<T: Serialize + DeserializeOwned>(bytes: &[u8]) {
     };
     let once = encode(&msg).expect("a decoded message encodes");
     let again: T = decode(&once).expect("a re-encoded message decodes");
-    assert_eq!(encode(&again).expect("encodes"), once, "re-encoding is not stable");
+    assert_eq!(
+        encode(&again).expect("encodes"),
+        once,
+        "re-encoding is not stable"
+    );
 }
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {

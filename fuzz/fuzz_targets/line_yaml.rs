@@ -26,7 +26,10 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     for k in 0..=8 {
         let x = a + (b - a) * k as f64 / 8.0;
         if let Some(i) = line.section_at(x) {
-            assert!(line.sections[i].contains(x), "section_at({x}) -> {i} does not contain it");
+            assert!(
+                line.sections[i].contains(x),
+                "section_at({x}) -> {i} does not contain it"
+            );
         }
         let _ = line.position_at(x);
     }

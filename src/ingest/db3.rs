@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use rusqlite::{Connection, OpenFlags};
 
 use super::{
-    check_channel, missing_split, Ctx, Frame, IngestError, Kind, Place, Received, Result, Secs,
+    check_channel, missing_split, one_line, Ctx, Frame, IngestError, Kind, Place, Received, Result,
+    Secs,
 };
 
 /// Rows fetched per query.
@@ -49,7 +50,7 @@ impl Db3File {
         }
         let sql_err = |e: rusqlite::Error| IngestError::Sqlite {
             path: path.to_path_buf(),
-            detail: e.to_string(),
+            detail: one_line(&e.to_string()),
         };
         let conn = Connection::open_with_flags(
             path,
@@ -63,7 +64,7 @@ impl Db3File {
                 .prepare("SELECT id, name, type, serialization_format FROM topics")
                 .map_err(|e| IngestError::Sqlite {
                     path: path.to_path_buf(),
-                    detail: format!("{e} (expected a rosbag2 topics table)"),
+                    detail: one_line(&format!("{e} (expected a rosbag2 topics table)")),
                 })?;
             let rows = stmt
                 .query_map([], |r| {
@@ -111,7 +112,7 @@ impl Db3File {
             )
             .map_err(|e| IngestError::Sqlite {
                 path: path.to_path_buf(),
-                detail: format!("{e} (expected a rosbag2 messages table)"),
+                detail: one_line(&format!("{e} (expected a rosbag2 messages table)")),
             })? as u64
         };
         Ok(Db3File {
@@ -147,7 +148,7 @@ impl Db3File {
         let path = &self.path;
         let sql_err = |e: rusqlite::Error| IngestError::Sqlite {
             path: path.clone(),
-            detail: format!("{e} (after messages row timestamp {ts}, id {id})"),
+            detail: one_line(&format!("{e} (after messages row timestamp {ts}, id {id})")),
         };
         let mut stmt = self.conn.prepare_cached(&sql).map_err(sql_err)?;
         let rows = stmt

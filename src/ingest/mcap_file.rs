@@ -20,7 +20,9 @@ use mcap::records::{op, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;
 
-use super::{check_channel, AfterTime, Ctx, IngestError, Kind, Place, Received, Result, Secs};
+use super::{
+    check_channel, one_line, AfterTime, Ctx, IngestError, Kind, Place, Received, Result, Secs,
+};
 
 /// How messages are put in log-time order, and the bound of that reordering.
 pub const REORDER_NOTE: &str = "Messages are delivered in log-time order. With a summary \
@@ -542,7 +544,7 @@ impl McapFile {
                             path,
                             offset,
                             start,
-                            detail: format!("{other}; rest of chunk skipped"),
+                            detail: one_line(&format!("{other}; rest of chunk skipped")),
                         },
                     });
                     break;
@@ -558,11 +560,19 @@ impl McapFile {
         self.errors.push_back(IngestError::BadRecord {
             path: self.path.clone(),
             place,
-            detail,
+            detail: one_line(&detail),
         });
     }
 
     fn handle_record(&mut self, ctx: &mut Ctx, opcode: u8, data: &[u8], place: Place) {
+        if let Err(e) = declared_lengths_fit(opcode, data) {
+            let what = if opcode == op::SCHEMA {
+                "Schema"
+            } else {
+                "Channel"
+            };
+            return self.bad_record(place, format!("{what} record: {e}"));
+        }
         match opcode {
             op::MESSAGE => self.handle_message(ctx, data, place),
             op::SCHEMA => match mcap::parse_record(opcode, data) {
@@ -719,7 +729,7 @@ fn read_chunk_index(path: &Path, len: u64) -> Result<Option<Vec<(u64, u64)>>> {
     let bad = |detail: String| IngestError::BadSummary {
         path: path.to_path_buf(),
         offset: summary_start,
-        detail,
+        detail: one_line(&detail),
     };
     if summary_start < MAGIC.len() as u64 || summary_start > footer_offset {
         return Err(bad(format!(
@@ -751,6 +761,12 @@ fn read_chunk_index(path: &Path, len: u64) -> Result<Option<Vec<(u64, u64)>>> {
         }
         let body = &summary[body_start..body_start + body_len as usize];
         if opcode == op::CHUNK_INDEX {
+            if let Err(e) = declared_lengths_fit(opcode, body) {
+                return Err(bad(format!(
+                    "Chunk Index at offset {}: {e}",
+                    summary_start + at as u64
+                )));
+            }
             match mcap::parse_record(opcode, body) {
                 Ok(Record::ChunkIndex(ci)) => {
                     entries.push((ci.chunk_start_offset, ci.message_start_time))
@@ -767,4 +783,77 @@ fn read_chunk_index(path: &Path, len: u64) -> Result<Option<Vec<(u64, u64)>>> {
         at = body_start + body_len as usize;
     }
     Ok(Some(entries))
+}
+
+/// Checks that every length-prefixed field of a Schema, Channel or Chunk Index record (MCAP
+/// spec: strings and byte arrays with a `u32` length, maps with a `u32` byte length) fits in
+/// the record's `body`, before `mcap::parse_record` reserves memory for each declared length:
+/// a 4 GiB string length in a record of a few bytes is refused here, not allocated.
+fn declared_lengths_fit(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
+    struct Walk<'a> {
+        body: &'a [u8],
+        at: usize,
+    }
+    impl Walk<'_> {
+        fn skip(&mut self, n: u64, what: &str) -> std::result::Result<(), String> {
+            let left = (self.body.len() - self.at) as u64;
+            if n > left {
+                return Err(format!(
+                    "{what} of {n} bytes at byte {} runs past the record's {} bytes",
+                    self.at,
+                    self.body.len()
+                ));
+            }
+            self.at += n as usize;
+            Ok(())
+        }
+        fn len_u32(&mut self, what: &str) -> std::result::Result<u64, String> {
+            let at = self.at;
+            self.skip(4, what)?;
+            Ok(u32::from_le_bytes(self.body[at..at + 4].try_into().expect("4 bytes")) as u64)
+        }
+        /// A string or byte array: its `u32` length, then the bytes.
+        fn sized(&mut self, what: &str) -> std::result::Result<(), String> {
+            let n = self.len_u32(what)?;
+            self.skip(n, what)
+        }
+        /// A map of strings: its `u32` byte length, then key and value strings inside it.
+        fn string_map(&mut self, what: &str) -> std::result::Result<(), String> {
+            let n = self.len_u32(what)?;
+            let start = self.at;
+            self.skip(n, what)?;
+            let mut inner = Walk {
+                body: &self.body[start..self.at],
+                at: 0,
+            };
+            while inner.at < inner.body.len() {
+                inner.sized("map key")?;
+                inner.sized("map value")?;
+            }
+            Ok(())
+        }
+    }
+    let mut w = Walk { body, at: 0 };
+    match opcode {
+        op::SCHEMA => {
+            w.skip(2, "schema id")?;
+            w.sized("schema name")?;
+            w.sized("schema encoding")?;
+            w.sized("schema data")
+        }
+        op::CHANNEL => {
+            w.skip(4, "channel and schema ids")?;
+            w.sized("topic")?;
+            w.sized("message encoding")?;
+            w.string_map("metadata")
+        }
+        op::CHUNK_INDEX => {
+            w.skip(32, "times, offset and length")?;
+            w.sized("message index offsets")?;
+            w.skip(8, "message index length")?;
+            w.sized("compression")?;
+            w.skip(16, "sizes")
+        }
+        _ => Ok(()),
+    }
 }

@@ -306,10 +306,10 @@ impl Ctx {
     /// Reports an unknown topic once per bag.
     pub(crate) fn unknown_topic(&mut self, path: &Path, topic: &str, type_name: &str) {
         if self.warned_topics.insert(topic.to_string()) {
-            self.warnings.push(format!(
+            self.warnings.push(one_line(&format!(
                 "{}: topic {topic} ({type_name}) is not an input topic; ignored",
                 path.display()
-            ));
+            )));
         }
     }
 
@@ -600,7 +600,7 @@ fn bag_directory_files(dir: &Path, ctx: &mut Ctx) -> Result<Vec<(PathBuf, Storag
     }
     let meta_err = |detail: String| IngestError::Metadata {
         path: yaml_path.clone(),
-        detail,
+        detail: one_line(&detail),
     };
     let text = std::fs::read_to_string(&yaml_path).map_err(|e| meta_err(e.to_string()))?;
     let doc: serde_yaml::Value =
@@ -633,9 +633,9 @@ fn bag_directory_files(dir: &Path, ctx: &mut Ctx) -> Result<Vec<(PathBuf, Storag
             .unwrap_or("");
         return Err(IngestError::Unsupported {
             path: yaml_path.clone(),
-            detail: format!(
+            detail: one_line(&format!(
                 "compression_mode {mode:?} ({format}); decompress it first with `ros2 bag convert`"
-            ),
+            )),
         });
     }
     let paths = info
@@ -699,6 +699,29 @@ fn files_without_metadata(dir: &Path, ctx: &mut Ctx) -> Result<Vec<(PathBuf, Sto
         files.len()
     ));
     Ok(files.into_iter().map(|(_, _, p, s)| (p, s)).collect())
+}
+
+/// `text` (which may quote a file's bytes or a library's message) as one line: a run of white
+/// space holding a line break or tab becomes one space, any other control character its
+/// escape (`\u{1b}`), so that every error and warning of ingest stays one line.
+pub(crate) fn one_line(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        if matches!(c, '\n' | '\r' | '\t') {
+            while chars.peek().is_some_and(|c| c.is_whitespace()) {
+                chars.next();
+            }
+            if !out.ends_with(' ') {
+                out.push(' ');
+            }
+        } else if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 /// Missing split files are reported when reached, so the files before them are still read.
@@ -769,6 +792,16 @@ mod tests {
         assert!(chk("corrmon_msgs/msg/TrackPosition").is_some());
         assert!(chk("corrmon_msgs/TrackPosition").is_some());
         assert!(chk("AccelChunk").is_some());
+    }
+
+    #[test]
+    fn one_line_folds_line_breaks_and_escapes_control_characters() {
+        assert_eq!(one_line("plain text"), "plain text");
+        assert_eq!(
+            one_line("a,\n                 b\r\nc\td \x1b[0m"),
+            "a, b c d \\u{1b}[0m"
+        );
+        assert_eq!(one_line("end\n"), "end ");
     }
 
     #[test]

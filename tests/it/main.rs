@@ -24,3 +24,6 @@ mod record_rotate;
 // feed: the alert store on SQLite and a throwaway PostgreSQL cluster: idempotence, revisions,
 // eight concurrent writers, injection attempts, replay into a store twice.
 mod feed;
+// fuzz_regressions: the inputs the fuzz targets (fuzz/) found, kept in tests/data/fuzz/: clean
+// one-line errors, bounded memory.
+mod fuzz_regressions;

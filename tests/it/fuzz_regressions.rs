@@ -1,0 +1,74 @@
+//! Regression tests of the inputs the fuzz targets (`fuzz/`) found, each kept in
+//! `tests/data/fuzz/<target>/`: every one gives clean one-line errors, no panic, no huge
+//! allocation, and what is readable is still delivered.
+
+use std::path::{Path, PathBuf};
+
+use corrmon::ingest::{open_bag, Topics};
+
+fn data(target: &str, name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fuzz")
+        .join(target)
+        .join(name)
+}
+
+/// Reads a bag as the `mcap_replay` and `db3` targets do (record ceiling 4 MiB): the number
+/// of messages delivered and every error and warning line.
+fn read(path: &Path) -> (usize, Vec<String>) {
+    let mut lines = Vec::new();
+    let mut reader = match open_bag(path, &Topics::default()) {
+        Ok(r) => r,
+        Err(e) => return (0, vec![e.to_string()]),
+    };
+    reader.set_max_record_bytes(4 << 20);
+    let mut messages = 0;
+    while let Some(item) = reader.next_item() {
+        match item {
+            Ok(_) => messages += 1,
+            Err(e) => lines.push(e.to_string()),
+        }
+        lines.extend(reader.take_warnings());
+    }
+    for l in &lines {
+        assert!(!l.contains('\n') && !l.contains('\r'), "not one line: {l:?}");
+    }
+    (messages, lines)
+}
+
+/// mcap_replay: a Chunk Index in the summary whose compression string claims 2 223 794 265
+/// bytes in a record of 88. The mcap crate reserved the declared length before reading it
+/// (a 2.2 GB allocation, libFuzzer's out-of-memory); the declared lengths are now checked
+/// against the record first, the summary is reported and the file read without it.
+#[test]
+fn chunk_index_with_a_huge_string_length_is_refused_before_allocation() {
+    let path = data("mcap_replay", "chunk_index_huge_compression_len.mcap");
+    let (messages, lines) = read(&path);
+    let want = "summary section at offset 3212: Chunk Index at offset 5405: compression of \
+                2223794265 bytes at byte 68 runs past the record's 88 bytes; read without it";
+    assert!(
+        lines.iter().any(|l| l.ends_with(want)),
+        "expected an error ending {want:?}, got {lines:#?}"
+    );
+    // The fuzzer also damaged the length of the record after the summary.
+    assert_eq!(lines.len(), 2, "{lines:#?}");
+    assert!(lines[1].contains("record at offset 5502: file ends after 212 of"));
+    assert_eq!(messages, 8, "every message of the data section is still delivered");
+}
+
+/// db3: a SQLite file whose `messages` schema text is damaged; SQLite's error quotes the
+/// schema, line breaks included, which made a multi-line error. Errors of ingest are one line
+/// (line breaks folded into a space).
+#[test]
+fn sqlite_error_quoting_a_multi_line_schema_is_one_line() {
+    let path = data("db3", "malformed_schema_multiline_error.db3");
+    let (messages, lines) = read(&path);
+    assert_eq!(messages, 0);
+    assert_eq!(lines.len(), 1, "{lines:#?}");
+    assert!(
+        lines[0].contains("SQLite: malformed database schema (messages)")
+            && lines[0].contains("NOT NULL, data BLOB NOT NULL)"),
+        "{}",
+        lines[0]
+    );
+}
