@@ -191,7 +191,8 @@ pub(super) struct TrackSpec {
 }
 
 /// The sensor's chainage track over [t_a, t_b], densified to `spec.step_s`, with the
-/// chainage made increasing in time.
+/// chainage made increasing in time; `samples` is the time span of the passage's samples,
+/// which bounds a gap's densified points (below).
 ///
 /// Position fixes carry jitter (GNSS, timestamp jitter: centimetres), which would smear
 /// short wavelengths in the distance domain, while the reported speed (tachometer) is
@@ -204,6 +205,7 @@ pub(super) fn densify_track(
     fixes: &[Fix],
     t_a: f64,
     t_b: f64,
+    samples: (f64, f64),
     spec: &TrackSpec,
     pool: &BufferPool,
 ) -> Vec<crate::dsp::TrackPoint> {
@@ -236,10 +238,27 @@ pub(super) fn densify_track(
     // Sized once (growing a multi-megabyte track by doubling cost more than filling it):
     // the points of the fix intervals the loop below keeps, and the last point.
     let kept = |a: &Fix, b: &Fix| !(b.t - a.t <= 0.0 || b.t < t_a - step || a.t > t_b + step);
+    // The points of an interval: n steps, of which those within `margin` of the samples
+    // (within [t_a, t_b]). An interval no longer than a gap has every point there, so only a
+    // gap (fixes far apart in time, e.g. a clock jump of one fix, which can also put the
+    // passage's end far away) is cut to the samples, and its size is theirs, not the gap's.
+    let margin = spec.max_gap_s + 2.0 * step;
+    let (w_a, w_b) = (t_a.max(samples.0), t_b.min(samples.1));
+    let points = |a: &Fix, b: &Fix| {
+        let h = b.t - a.t;
+        let n = ((h / step).ceil() as usize).max(1);
+        let dt = h / n as f64;
+        let lo = ((w_a - margin - a.t) / dt).floor().clamp(0.0, n as f64) as usize;
+        let hi = ((w_b + margin - a.t) / dt).ceil().clamp(0.0, n as f64) as usize;
+        (n, lo, hi.max(lo))
+    };
     let capacity = fixes
         .windows(2)
         .filter(|w| kept(&w[0], &w[1]))
-        .map(|w| (((w[1].t - w[0].t) / step).ceil() as usize).max(1))
+        .map(|w| {
+            let (_, lo, hi) = points(&w[0], &w[1]);
+            hi - lo
+        })
         .fold(1usize, usize::saturating_add);
     let mut out = pool.tracks().take(capacity);
     for i in 0..fixes.len() - 1 {
@@ -248,10 +267,10 @@ pub(super) fn densify_track(
         if !kept(&a, &b) {
             continue;
         }
-        let n = ((h / step).ceil() as usize).max(1);
+        let (n, lo, hi) = points(&a, &b);
         let (va, vb) = (dir * a.v, dir * b.v);
         let gap = h > spec.max_gap_s;
-        for k in 0..n {
+        for k in lo..hi {
             let s = k as f64 / n as f64;
             let tau = s * h;
             let x = if consistent {

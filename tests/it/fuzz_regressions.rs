@@ -31,7 +31,10 @@ fn read(path: &Path) -> (usize, Vec<String>) {
         lines.extend(reader.take_warnings());
     }
     for l in &lines {
-        assert!(!l.contains('\n') && !l.contains('\r'), "not one line: {l:?}");
+        assert!(
+            !l.contains('\n') && !l.contains('\r'),
+            "not one line: {l:?}"
+        );
     }
     (messages, lines)
 }
@@ -53,7 +56,10 @@ fn chunk_index_with_a_huge_string_length_is_refused_before_allocation() {
     // The fuzzer also damaged the length of the record after the summary.
     assert_eq!(lines.len(), 2, "{lines:#?}");
     assert!(lines[1].contains("record at offset 5502: file ends after 212 of"));
-    assert_eq!(messages, 8, "every message of the data section is still delivered");
+    assert_eq!(
+        messages, 8,
+        "every message of the data section is still delivered"
+    );
 }
 
 /// db3: a SQLite file whose `messages` schema text is damaged; SQLite's error quotes the
@@ -71,4 +77,51 @@ fn sqlite_error_quoting_a_multi_line_schema_is_one_line() {
         "{}",
         lines[0]
     );
+}
+
+/// db3 (the monitor's path): a position fix whose header stamp is 115 days after its
+/// neighbours. The track of a passage between them was densified over the whole gap at 2 ms
+/// steps (5e9 points, a 99 GB allocation); a gap is now densified only around the passage.
+#[test]
+fn a_fix_far_away_in_time_does_not_densify_the_whole_gap() {
+    use corrmon::buffers::BufferPool;
+    use corrmon::config::{Libraries, Line};
+    use corrmon::ingest::Frame;
+    use corrmon::monitor::{Event, Input, Monitor, MonitorOptions, MonitorSetup};
+
+    let libs = Libraries::builtin().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let line = Line::load(&root.join("bags/demo_line.yaml"), &libs).unwrap();
+    let pool = BufferPool::new();
+    let mut monitor = Monitor::new(MonitorSetup {
+        line,
+        analysis: libs.analysis.clone(),
+        mode_tables: Vec::new(),
+        pool: pool.clone(),
+        options: MonitorOptions::default(),
+    });
+    let path = data("db3", "position_fix_115_days_late.db3");
+    let mut reader = open_bag(&path, &Topics::default()).unwrap();
+    let mut messages = 0;
+    while let Some(item) = reader.next_item() {
+        let r = item.unwrap();
+        messages += 1;
+        let input = match r.frame {
+            Frame::Accel(c) => Input::Accel(c),
+            Frame::Position(p) => Input::Position(p),
+        };
+        monitor.push(r.log_time_ns, input);
+    }
+    monitor.finish();
+    let mut analyser = corrmon::spectra::Analyser::new();
+    monitor.run_jobs(&mut analyser);
+    let mut warnings = Vec::new();
+    while let Some(ev) = monitor.poll_event() {
+        if let Event::Warning(w) = ev {
+            assert!(!w.contains('\n'), "{w:?}");
+            warnings.push(w);
+        }
+    }
+    assert_eq!(messages, 8);
+    assert!(monitor.is_idle());
 }
