@@ -131,13 +131,9 @@ impl Passage {
             .collect();
         let track = match &d.track {
             Some(t) => {
-                let samples = self
-                    .segments
-                    .iter()
-                    .map(|g| (g.t0, g.t_end()))
-                    .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
-                    .unwrap_or((self.t_start, self.t_end));
-                densify_track(&t.fixes, self.t_start, self.t_end, samples, t, &d.pool)
+                let spans: Vec<(f64, f64)> =
+                    self.segments.iter().map(|g| (g.t0, g.t_end())).collect();
+                densify_track(&t.fixes, self.t_start, self.t_end, &spans, t, &d.pool)
             }
             None => Vec::new(),
         };

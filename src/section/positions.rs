@@ -191,8 +191,8 @@ pub(super) struct TrackSpec {
 }
 
 /// The sensor's chainage track over [t_a, t_b], densified to `spec.step_s`, with the
-/// chainage made increasing in time; `samples` is the time span of the passage's samples,
-/// which bounds a gap's densified points (below).
+/// chainage made increasing in time; `samples` are the time spans of the passage's segments,
+/// which bound a gap's densified points (below).
 ///
 /// Position fixes carry jitter (GNSS, timestamp jitter: centimetres), which would smear
 /// short wavelengths in the distance domain, while the reported speed (tachometer) is
@@ -205,7 +205,7 @@ pub(super) fn densify_track(
     fixes: &[Fix],
     t_a: f64,
     t_b: f64,
-    samples: (f64, f64),
+    samples: &[(f64, f64)],
     spec: &TrackSpec,
     pool: &BufferPool,
 ) -> Vec<crate::dsp::TrackPoint> {
@@ -238,27 +238,34 @@ pub(super) fn densify_track(
     // Sized once (growing a multi-megabyte track by doubling cost more than filling it):
     // the points of the fix intervals the loop below keeps, and the last point.
     let kept = |a: &Fix, b: &Fix| !(b.t - a.t <= 0.0 || b.t < t_a - step || a.t > t_b + step);
-    // The points of an interval: n steps, of which those within `margin` of the samples
-    // (within [t_a, t_b]). An interval no longer than a gap has every point there, so only a
-    // gap (fixes far apart in time, e.g. a clock jump of one fix, which can also put the
-    // passage's end far away) is cut to the samples, and its size is theirs, not the gap's.
+    // The points of an interval: n steps, of which those within `margin` of a segment of
+    // samples (within [t_a, t_b]). An interval no longer than a gap has every point there, so
+    // only a gap (fixes far apart in time, e.g. a clock jump of one fix, which can also put
+    // the passage's end far away) is cut to the samples, and its size is theirs, not the
+    // gap's. Each segment counts on its own: two segments days apart (a sample clock that
+    // jumped) need the track near each, not over the days between.
     let margin = spec.max_gap_s + 2.0 * step;
-    let (w_a, w_b) = (t_a.max(samples.0), t_b.min(samples.1));
-    let points = |a: &Fix, b: &Fix| {
+    let windows = sample_windows(samples, t_a, t_b, margin);
+    let ranges = |a: &Fix, b: &Fix| {
         let h = b.t - a.t;
         let n = ((h / step).ceil() as usize).max(1);
         let dt = h / n as f64;
-        let lo = ((w_a - margin - a.t) / dt).floor().clamp(0.0, n as f64) as usize;
-        let hi = ((w_b + margin - a.t) / dt).ceil().clamp(0.0, n as f64) as usize;
-        (n, lo, hi.max(lo))
+        let mut out: Vec<(usize, usize)> = Vec::new();
+        for &(wa, wb) in windows.iter().filter(|w| w.1 >= a.t && w.0 <= b.t) {
+            let prev = out.last().map_or(0, |r| r.1);
+            let lo = (((wa - a.t) / dt).floor().clamp(0.0, n as f64) as usize).max(prev);
+            let hi = ((wb - a.t) / dt).ceil().clamp(0.0, n as f64) as usize;
+            if hi > lo {
+                out.push((lo, hi));
+            }
+        }
+        (n, out)
     };
     let capacity = fixes
         .windows(2)
         .filter(|w| kept(&w[0], &w[1]))
-        .map(|w| {
-            let (_, lo, hi) = points(&w[0], &w[1]);
-            hi - lo
-        })
+        .flat_map(|w| ranges(&w[0], &w[1]).1)
+        .map(|(lo, hi)| hi - lo)
         .fold(1usize, usize::saturating_add);
     let mut out = pool.tracks().take(capacity);
     for i in 0..fixes.len() - 1 {
@@ -267,10 +274,10 @@ pub(super) fn densify_track(
         if !kept(&a, &b) {
             continue;
         }
-        let (n, lo, hi) = points(&a, &b);
+        let (n, ranges) = ranges(&a, &b);
         let (va, vb) = (dir * a.v, dir * b.v);
         let gap = h > spec.max_gap_s;
-        for k in lo..hi {
+        for k in ranges.into_iter().flat_map(|(lo, hi)| lo..hi) {
             let s = k as f64 / n as f64;
             let tau = s * h;
             let x = if consistent {
@@ -320,4 +327,29 @@ pub(super) fn densify_track(
         keep
     });
     out
+}
+
+/// Where the track is needed: each segment's span `(t0, t_end)` within [t_a, t_b], widened by
+/// `margin`, sorted and merged where they overlap. A passage without samples needs the track
+/// at its two ends only (its speed and span).
+fn sample_windows(samples: &[(f64, f64)], t_a: f64, t_b: f64, margin: f64) -> Vec<(f64, f64)> {
+    let spans: Vec<(f64, f64)> = if samples.is_empty() {
+        vec![(t_a, t_a), (t_b, t_b)]
+    } else {
+        samples.to_vec()
+    };
+    let mut w: Vec<(f64, f64)> = spans
+        .iter()
+        .map(|&(s0, s1)| (t_a.max(s0) - margin, t_b.min(s1) + margin))
+        .filter(|w| w.0 <= w.1)
+        .collect();
+    w.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut merged: Vec<(f64, f64)> = Vec::with_capacity(w.len());
+    for (a, b) in w {
+        match merged.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => merged.push((a, b)),
+        }
+    }
+    merged
 }

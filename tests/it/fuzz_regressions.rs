@@ -79,11 +79,9 @@ fn sqlite_error_quoting_a_multi_line_schema_is_one_line() {
     );
 }
 
-/// db3 (the monitor's path): a position fix whose header stamp is 115 days after its
-/// neighbours. The track of a passage between them was densified over the whole gap at 2 ms
-/// steps (5e9 points, a 99 GB allocation); a gap is now densified only around the passage.
-#[test]
-fn a_fix_far_away_in_time_does_not_densify_the_whole_gap() {
+/// Reads `path` into a monitor on the demo line (as `corrmon replay` does, jobs inline):
+/// the messages delivered, the warnings (each one line) and the section records.
+fn monitor_over(path: &Path) -> (usize, Vec<String>, Vec<corrmon::monitor::SectionRecord>) {
     use corrmon::buffers::BufferPool;
     use corrmon::config::{Libraries, Line};
     use corrmon::ingest::Frame;
@@ -92,16 +90,14 @@ fn a_fix_far_away_in_time_does_not_densify_the_whole_gap() {
     let libs = Libraries::builtin().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let line = Line::load(&root.join("bags/demo_line.yaml"), &libs).unwrap();
-    let pool = BufferPool::new();
     let mut monitor = Monitor::new(MonitorSetup {
         line,
         analysis: libs.analysis.clone(),
         mode_tables: Vec::new(),
-        pool: pool.clone(),
+        pool: BufferPool::new(),
         options: MonitorOptions::default(),
     });
-    let path = data("db3", "position_fix_115_days_late.db3");
-    let mut reader = open_bag(&path, &Topics::default()).unwrap();
+    let mut reader = open_bag(path, &Topics::default()).unwrap();
     let mut messages = 0;
     while let Some(item) = reader.next_item() {
         let r = item.unwrap();
@@ -115,6 +111,7 @@ fn a_fix_far_away_in_time_does_not_densify_the_whole_gap() {
     monitor.finish();
     let mut analyser = corrmon::spectra::Analyser::new();
     monitor.run_jobs(&mut analyser);
+    assert!(monitor.is_idle());
     let mut warnings = Vec::new();
     while let Some(ev) = monitor.poll_event() {
         if let Event::Warning(w) = ev {
@@ -122,6 +119,35 @@ fn a_fix_far_away_in_time_does_not_densify_the_whole_gap() {
             warnings.push(w);
         }
     }
+    (messages, warnings, monitor.records())
+}
+
+/// db3 (the monitor's path): a position fix whose header stamp is 115 days after its
+/// neighbours. The track of a passage between them was densified over the whole gap at 2 ms
+/// steps (5e9 points, a 99 GB allocation); a gap is now densified only around the passage.
+#[test]
+fn a_fix_far_away_in_time_does_not_densify_the_whole_gap() {
+    let (messages, _, _) = monitor_over(&data("db3", "position_fix_115_days_late.db3"));
     assert_eq!(messages, 8);
-    assert!(monitor.is_idle());
+}
+
+/// Position stamps 41 days ahead, then 30 days back (fuzz db3, found by the CI's 15 s run):
+/// the time axis continues after each jump, so the passage's two sensors' 16 samples sat
+/// 30 days apart on it, and the track was densified over the hull of the segments (26 GB).
+/// Each segment now gets the track near itself only.
+#[test]
+fn segments_far_apart_in_time_densify_only_near_each() {
+    let (messages, warnings, records) =
+        monitor_over(&data("db3", "position_stamps_jumping_30_days.db3"));
+    assert_eq!(messages, 8);
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("header stamp went back")),
+        "{warnings:?}"
+    );
+    assert!(!records.is_empty());
+    assert!(records
+        .iter()
+        .all(|r| r.error.as_deref().is_some_and(|e| e.contains("samples"))));
 }
