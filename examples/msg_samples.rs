@@ -22,56 +22,116 @@ use serde_json::{json, Value};
 
 /// Turns a serde value into JSON with non-finite floats spelled out.
 ///
-/// serde_yaml's value model is the detour because it keeps NaN and infinities (serde_json's
-/// turns them into `null`) and keeps struct fields in declaration order.
+/// Two serialisations of the same value: serde_json's keeps every finite float exactly (an
+/// `f32` widened to `f64`) but writes NaN and infinities as `null`; the YAML one
+/// (serde-saphyr) spells them `.nan`, `.inf`, `-.inf`. The JSON value is walked along the
+/// YAML's and takes its non-finite floats from there.
 fn to_json<T: Serialize>(msg: &T) -> anyhow::Result<Value> {
-    let yaml = serde_yaml::to_value(msg)?;
-    yaml_to_json(&yaml)
+    let exact = serde_json::to_value(msg)?;
+    let text = corrmon::yaml::to_string(msg)?;
+    let options = serde_saphyr::options! { non_finite_float_policy: serde_saphyr::NonFiniteFloatPolicy::PassThrough };
+    let shape: Shape = serde_saphyr::from_str_with_options(&text, options)
+        .map_err(|e| anyhow::anyhow!("{}", corrmon::yaml::one_line(&e)))?;
+    merge(&shape, &exact)
 }
 
-fn yaml_to_json(v: &serde_yaml::Value) -> anyhow::Result<Value> {
-    use serde_yaml::Value as Y;
-    Ok(match v {
-        Y::Null => Value::Null,
-        Y::Bool(b) => Value::Bool(*b),
-        Y::Number(n) => {
-            if let Some(u) = n.as_u64() {
-                json!(u)
-            } else if let Some(i) = n.as_i64() {
-                json!(i)
-            } else {
-                let f = n
-                    .as_f64()
-                    .ok_or_else(|| anyhow::anyhow!("number {n} is not f64"))?;
-                if f.is_nan() {
-                    json!({"float": "nan"})
-                } else if f == f64::INFINITY {
-                    json!({"float": "inf"})
-                } else if f == f64::NEG_INFINITY {
-                    json!({"float": "-inf"})
+/// The shape of a value: its mappings and sequences, and where the non-finite floats are.
+enum Shape {
+    NonFinite(f64),
+    Leaf,
+    Seq(Vec<Shape>),
+    Map(Vec<(String, Shape)>),
+}
+
+impl<'de> serde::Deserialize<'de> for Shape {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Shape, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Shape;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("any YAML value")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Shape, E> {
+                Ok(if v.is_finite() {
+                    Shape::Leaf
                 } else {
-                    json!(f)
+                    Shape::NonFinite(v)
+                })
+            }
+            fn visit_bool<E>(self, _: bool) -> Result<Shape, E> {
+                Ok(Shape::Leaf)
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<Shape, E> {
+                Ok(Shape::Leaf)
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<Shape, E> {
+                Ok(Shape::Leaf)
+            }
+            fn visit_str<E>(self, _: &str) -> Result<Shape, E> {
+                Ok(Shape::Leaf)
+            }
+            fn visit_unit<E>(self) -> Result<Shape, E> {
+                Ok(Shape::Leaf)
+            }
+            fn visit_none<E>(self) -> Result<Shape, E> {
+                Ok(Shape::Leaf)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<Shape, A::Error> {
+                let mut out = Vec::new();
+                while let Some(x) = a.next_element()? {
+                    out.push(x);
                 }
+                Ok(Shape::Seq(out))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<Shape, A::Error> {
+                let mut out = Vec::new();
+                while let Some(kv) = a.next_entry::<String, Shape>()? {
+                    out.push(kv);
+                }
+                Ok(Shape::Map(out))
             }
         }
-        Y::String(s) => Value::String(s.clone()),
-        Y::Sequence(items) => Value::Array(
+        d.deserialize_any(V)
+    }
+}
+
+fn merge(shape: &Shape, exact: &Value) -> anyhow::Result<Value> {
+    Ok(match (shape, exact) {
+        (Shape::NonFinite(f), Value::Null) => {
+            let name = if f.is_nan() {
+                "nan"
+            } else if *f > 0.0 {
+                "inf"
+            } else {
+                "-inf"
+            };
+            json!({ "float": name })
+        }
+        (Shape::Seq(items), Value::Array(values)) if items.len() == values.len() => Value::Array(
             items
                 .iter()
-                .map(yaml_to_json)
+                .zip(values)
+                .map(|(s, v)| merge(s, v))
                 .collect::<anyhow::Result<_>>()?,
         ),
-        Y::Mapping(map) => {
+        (Shape::Map(entries), Value::Object(values)) if entries.len() == values.len() => {
             let mut out = serde_json::Map::new();
-            for (k, val) in map {
-                let key = k
-                    .as_str()
-                    .ok_or_else(|| anyhow::anyhow!("non-string key {k:?}"))?;
-                out.insert(key.to_string(), yaml_to_json(val)?);
+            for (k, s) in entries {
+                let v = values
+                    .get(k)
+                    .ok_or_else(|| anyhow::anyhow!("field {k} missing from the JSON value"))?;
+                out.insert(k.clone(), merge(s, v)?);
             }
             Value::Object(out)
         }
-        Y::Tagged(t) => anyhow::bail!("unexpected tagged value {t:?}"),
+        (Shape::Leaf, v) if !v.is_array() && !v.is_object() => v.clone(),
+        // An empty sequence or mapping may serialise as a flow `[]` / `{}` either way.
+        (Shape::Seq(items), v)
+            if items.is_empty() && v.as_array().is_some_and(|a| a.is_empty()) =>
+        {
+            v.clone()
+        }
+        _ => anyhow::bail!("the YAML and JSON serialisations disagree on {exact}"),
     })
 }
 

@@ -6,7 +6,7 @@
 //! verdicts) with the mode tables of [`modes`] over [`fe`] -> records, alerts, withdrawals ->
 //! sinks: [`record`] (MCAP) and the files of [`replay`]. [`sim`] makes synthetic runs with
 //! known truth, [`simulate`] records them as bags; [`buffers`] is the one buffer-recycling
-//! policy; [`config`] and [`msg`] are the inputs' types.
+//! policy; [`config`] and [`msg`] are the inputs' types, [`yaml`] the one YAML adapter.
 
 #![deny(unsafe_code)]
 
@@ -14,6 +14,8 @@
 pub mod buffers;
 
 pub mod config;
+
+pub mod yaml;
 
 pub mod msg;
 

@@ -5,7 +5,7 @@
 # missing (Debian's ROS 2 IDL tools, iproute2 and chromium through apt; a venv at .venv with
 # tests/requirements.txt), then runs, in one cargo profile (release):
 #   cargo fmt --check; cargo clippy --release --all-targets -D warnings; cargo test --release;
-#   pytest tests/python; the fuzz targets (fuzz/) briefly, when the nightly toolchain is there.
+#   pytest tests/python; the fuzz targets (fuzz/) briefly, where nightly and cargo-fuzz are.
 # Every check step runs even when an earlier one failed; the exit status is non-zero if any
 # failed. Idempotent; with everything installed the set-up steps take about a second.
 #
@@ -21,6 +21,7 @@
 #                             when no server binary is installed (Debian's postgresql package;
 #                             the tests start a throwaway cluster of their own on 127.0.0.1)
 #   CORRMON_FUZZ_SECONDS      seconds each fuzz target runs (default 15; 0 skips the step)
+#   CORRMON_FUZZ_INSTALL      1: install cargo-fuzz when it is missing (else the step is skipped)
 #   CORRMON_FUZZ_TARGET_DIR   the fuzz build's target directory (default
 #                             ~/.cache/corrmon/fuzz-target: kept between runs on one machine,
 #                             so a run rebuilds only what changed)
@@ -168,7 +169,10 @@ check "pytest tests/python" run_pytest
 
 # The fuzz targets (fuzz/, cargo-fuzz), each for a bounded time from seeds made afresh
 # (scripts/fuzz_seeds.sh); fails when a target finds a crash, a timeout or an out-of-memory
-# input (kept under out/fuzz/artifacts/). Skipped without the nightly toolchain.
+# input (kept under out/fuzz/artifacts/). Runs where cargo-fuzz is installed (a machine that
+# fuzzes keeps its instrumented build in the target directory); skipped without it unless
+# CORRMON_FUZZ_INSTALL=1: on a fresh machine installing cargo-fuzz and building every
+# dependency with instrumentation takes 20 min (2 cores), which would take CI past 30 min.
 run_fuzz() {
     local secs=${CORRMON_FUZZ_SECONDS:-15}
     if [ "$secs" = 0 ]; then
@@ -180,6 +184,10 @@ run_fuzz() {
         return 0
     fi
     if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+        if [ "${CORRMON_FUZZ_INSTALL:-0}" != 1 ]; then
+            step_skipped="cargo-fuzz not installed (CORRMON_FUZZ_INSTALL=1 installs it, or cargo install cargo-fuzz --locked)"
+            return 0
+        fi
         echo "installing cargo-fuzz"
         cargo install cargo-fuzz --locked --quiet || return 1
     fi

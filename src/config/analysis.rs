@@ -1,7 +1,7 @@
 //! Analysis settings (`config/analysis.yaml`): spectral estimation, peak finding, vehicle
 //! signatures, judgement thresholds and the ISO 3095 roughness limit spectrum.
 
-use super::{parse_yaml_from, ConfigError, Origin, Result};
+use super::{parse_yaml, ConfigError, Result};
 use serde::{Deserialize, Serialize};
 
 /// Spectral estimation and peak finding.
@@ -97,11 +97,7 @@ pub struct Analysis {
 
 impl Analysis {
     pub fn parse(file: &str, text: &str) -> Result<Analysis> {
-        Self::parse_from(file, text, Origin::User)
-    }
-
-    pub(crate) fn parse_from(file: &str, text: &str, origin: Origin) -> Result<Analysis> {
-        let a: Analysis = parse_yaml_from(file, text, origin)?;
+        let a: Analysis = parse_yaml(file, text)?;
         a.validate(file)?;
         Ok(a)
     }

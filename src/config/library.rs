@@ -8,7 +8,7 @@
 //! `_pa`, `_kg_per_m3`, `_m4`); fastener and primary-suspension values are per rail seat and
 //! per axle box respectively.
 
-use super::{parse_yaml_from, ConfigError, Origin, Result};
+use super::{parse_yaml, ConfigError, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -436,11 +436,7 @@ pub struct VehicleLibrary {
 
 impl VehicleLibrary {
     pub fn parse(file: &str, text: &str) -> Result<VehicleLibrary> {
-        Self::parse_from(file, text, Origin::User)
-    }
-
-    pub(crate) fn parse_from(file: &str, text: &str, origin: Origin) -> Result<VehicleLibrary> {
-        let vehicles: BTreeMap<String, Vehicle> = parse_yaml_from(file, text, origin)?;
+        let vehicles: BTreeMap<String, Vehicle> = parse_yaml(file, text)?;
         for (k, v) in &vehicles {
             v.validate(file, k)?;
         }
@@ -456,11 +452,7 @@ pub struct TrackFormLibrary {
 
 impl TrackFormLibrary {
     pub fn parse(file: &str, text: &str) -> Result<TrackFormLibrary> {
-        Self::parse_from(file, text, Origin::User)
-    }
-
-    pub(crate) fn parse_from(file: &str, text: &str, origin: Origin) -> Result<TrackFormLibrary> {
-        let forms: BTreeMap<String, TrackForm> = parse_yaml_from(file, text, origin)?;
+        let forms: BTreeMap<String, TrackForm> = parse_yaml(file, text)?;
         for (k, v) in &forms {
             v.validate(file, k)?;
         }
@@ -472,7 +464,7 @@ impl TrackFormLibrary {
 mod tests {
     use super::*;
     use crate::config::{DEFAULT_TRACK_FORMS, DEFAULT_VEHICLES};
-    use serde_yaml::Value;
+    use crate::yaml::Value;
     use std::collections::BTreeSet;
     use std::f64::consts::PI;
 
@@ -495,9 +487,9 @@ mod tests {
         all: &mut BTreeSet<String>,
     ) {
         match v {
-            Value::Mapping(m) => {
+            Value::Object(m) => {
                 for (k, v) in m {
-                    let k = k.as_str().expect("string keys");
+                    let k = k.as_str();
                     if prefix.is_empty() && k == "sources" {
                         continue;
                     }
@@ -513,7 +505,7 @@ mod tests {
                 numeric.insert(prefix.to_string());
                 all.insert(prefix.to_string());
             }
-            Value::Sequence(s) => {
+            Value::Array(s) => {
                 assert!(
                     s.iter().all(|x| matches!(x, Value::Number(_))),
                     "{prefix}: only lists of numbers are expected"
@@ -530,25 +522,20 @@ mod tests {
     /// For every entry of a library file: each number has a non-empty source, and each source
     /// names a key that exists (no stale or misspelt citations).
     fn check_sources(file: &str, text: &str) -> usize {
-        let doc: Value = serde_yaml::from_str(text).unwrap();
-        let entries = doc.as_mapping().unwrap();
+        let doc: Value = crate::yaml::from_str(text).unwrap();
+        let entries = doc.as_object().unwrap();
         let mut n_cited = 0;
         for (name, entry) in entries {
-            let name = name.as_str().unwrap();
+            let name = name.as_str();
             let (mut numeric, mut all) = (BTreeSet::new(), BTreeSet::new());
             collect_paths("", entry, &mut numeric, &mut all);
             let sources = entry
                 .get("sources")
-                .and_then(Value::as_mapping)
+                .and_then(Value::as_object)
                 .unwrap_or_else(|| panic!("{file}: {name} has no sources"));
             let cited: BTreeMap<String, String> = sources
                 .iter()
-                .map(|(k, v)| {
-                    (
-                        k.as_str().unwrap().to_string(),
-                        v.as_str().unwrap_or("").to_string(),
-                    )
-                })
+                .map(|(k, v)| (k.to_string(), v.as_str().unwrap_or("").to_string()))
                 .collect();
             for key in &numeric {
                 let c = cited.get(key);

@@ -104,14 +104,15 @@ where
     D: serde::Deserializer<'de>,
     T: serde::de::DeserializeOwned,
 {
+    use crate::yaml::Value;
     use serde::de::Error;
-    match serde_yaml::Value::deserialize(d)? {
-        serde_yaml::Value::String(k) => Ok(Err(k)),
-        v @ serde_yaml::Value::Mapping(_) => serde_yaml::from_value::<T>(v)
+    match Value::deserialize(d)? {
+        Value::String(k) => Ok(Err(k)),
+        v @ Value::Object(_) => serde_json::from_value::<T>(v)
             .map(Ok)
             .map_err(|e| D::Error::custom(format!("inline {what}: {e}"))),
         other => Err(D::Error::custom(format!(
-            "{what}: expected a library key or an inline {what} mapping, got {other:?}"
+            "{what}: expected a library key or an inline {what} mapping, got `{other}`"
         ))),
     }
 }

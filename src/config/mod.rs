@@ -55,15 +55,10 @@ pub struct Libraries {
 impl Libraries {
     /// The libraries compiled into the binary (copies of `config/*.yaml`).
     pub fn builtin() -> Result<Libraries> {
-        let b = Origin::Builtin;
         Ok(Libraries {
-            vehicles: VehicleLibrary::parse_from("config/vehicles.yaml", DEFAULT_VEHICLES, b)?,
-            track_forms: TrackFormLibrary::parse_from(
-                "config/track_forms.yaml",
-                DEFAULT_TRACK_FORMS,
-                b,
-            )?,
-            analysis: Analysis::parse_from("config/analysis.yaml", DEFAULT_ANALYSIS, b)?,
+            vehicles: VehicleLibrary::parse("config/vehicles.yaml", DEFAULT_VEHICLES)?,
+            track_forms: TrackFormLibrary::parse("config/track_forms.yaml", DEFAULT_TRACK_FORMS)?,
+            analysis: Analysis::parse("config/analysis.yaml", DEFAULT_ANALYSIS)?,
         })
     }
 
@@ -120,49 +115,16 @@ impl Libraries {
     }
 }
 
-/// Deserialises a YAML document, refusing duplicate mapping keys anywhere in it (typed maps
-/// such as `support_parameters` or the library's form keys would otherwise keep the last
-/// value silently): the document is read as a `serde_yaml::Value` first, whose mappings
-/// reject a repeated key with its line and column.
+/// Deserialises a YAML document (`crate::yaml`: a key repeated in any mapping is refused
+/// with its line, hostile documents are bounded), errors naming the file and the line.
 pub(crate) fn parse_yaml<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<T> {
-    parse_yaml_from(file, text, Origin::User)
+    crate::yaml::from_str(text).map_err(|e| yaml_error(file, e))
 }
 
-/// Where a document comes from, which decides whether it is checked for duplicate keys: a
-/// user's file always; the built-in copies compiled into the binary are checked once, by the
-/// unit test `builtin_copies_have_no_duplicate_keys` (they cannot change after the build), so
-/// that every run does not parse them twice (≈ 1.5 ms of a replay's single-threaded start).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Origin {
-    User,
-    Builtin,
-}
-
-/// [`parse_yaml`], with the duplicate-key pass only for [`Origin::User`].
-pub(crate) fn parse_yaml_from<T: serde::de::DeserializeOwned>(
-    file: &str,
-    text: &str,
-    origin: Origin,
-) -> Result<T> {
-    if origin == Origin::User {
-        serde_yaml::from_str::<serde_yaml::Value>(text).map_err(|e| yaml_error(file, e))?;
-    }
-    serde_yaml::from_str(text).map_err(|e| yaml_error(file, e))
-}
-
-/// Turns a serde_yaml error into a ConfigError naming the file and the YAML path.
-pub(crate) fn yaml_error(file: &str, e: serde_yaml::Error) -> ConfigError {
-    let key = e
-        .location()
-        .map(|l| format!("line {} column {}", l.line(), l.column()))
-        .unwrap_or_else(|| "(document)".into());
-    // serde_yaml puts the path ("sections[0]: unknown field ...") at the start of the message.
-    let msg = e.to_string();
-    let msg = match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_string(),
-        None => msg,
-    };
-    ConfigError::new(file, key, msg)
+/// Turns a YAML error into a ConfigError naming the file and the line and column.
+pub(crate) fn yaml_error(file: &str, e: crate::yaml::Error) -> ConfigError {
+    let (place, msg) = crate::yaml::describe(&e);
+    ConfigError::new(file, place.unwrap_or_else(|| "(document)".into()), msg)
 }
 
 #[cfg(test)]
@@ -357,6 +319,65 @@ mod tests {
         );
     }
 
+    /// YAML that does not parse is refused with its line and column on one line; `.nan` and
+    /// `.inf` where a finite number is meant are refused naming the key, in the line and in
+    /// the libraries alike.
+    #[test]
+    fn unparsable_yaml_and_non_finite_numbers() {
+        let e = bad(&GOOD.replace("sections:\n", "sections: [\n"));
+        assert!(e.starts_with("bad.yaml: line "), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+        let e = bad("line_id: t\n  vehicle: metro_b\n");
+        assert!(e.starts_with("bad.yaml: line 2 column "), "{e}");
+        let e = bad("\t- not: [valid\n");
+        assert!(e.starts_with("bad.yaml: line 1 column "), "{e}");
+        for (from, to, key) in [
+            ("radius_m: 350", "radius_m: .nan", "sections[1].radius_m"),
+            ("radius_m: 350", "radius_m: .inf", "sections[1].radius_m"),
+            (
+                "speed_limit_kmh: 60}",
+                "speed_limit_kmh: .inf}",
+                "sections[0].speed_limit_kmh",
+            ),
+            (
+                "start_m: 100, end_m: 300",
+                "start_m: 100, end_m: .inf",
+                "sections[1].end_m",
+            ),
+            (
+                "superelevation_mm: 120",
+                "superelevation_mm: -.inf",
+                "sections[1].superelevation_mm",
+            ),
+            (
+                "friction_coefficient: 0.4",
+                "friction_coefficient: .nan",
+                "friction_coefficient",
+            ),
+        ] {
+            let text = GOOD.replacen(from, to, 1);
+            assert_ne!(text, GOOD, "{from}");
+            let e = bad(&text);
+            assert!(e.starts_with("bad.yaml: ") && e.contains(key), "{to}: {e}");
+        }
+        let nan_mass =
+            DEFAULT_VEHICLES.replacen("wheelset_mass_kg: ", "wheelset_mass_kg: .nan #", 1);
+        assert_ne!(nan_mass, DEFAULT_VEHICLES);
+        let e = library::VehicleLibrary::parse("v.yaml", &nan_mass)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("v.yaml: ") && e.contains("wheelset_mass_kg"),
+            "{e}"
+        );
+        let inf_analysis = DEFAULT_ANALYSIS.replacen("min_samples: 8192", "min_samples: .inf", 1);
+        assert_ne!(inf_analysis, DEFAULT_ANALYSIS);
+        let e = Analysis::parse("a.yaml", &inf_analysis)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("a.yaml: line "), "{e}");
+    }
+
     /// `--config DIR` must be a directory holding at least one library file (a mistyped path
     /// silently computing with the built-in libraries would cache tables nobody asked for).
     #[test]
@@ -365,7 +386,8 @@ mod tests {
         // ones below it would not (the last value won silently).
         let e = bad(&GOOD.replace("vehicle: metro_b\n", "vehicle: metro_b\nvehicle: metro_a\n"));
         assert!(
-            e.starts_with("bad.yaml: ") && e.contains("duplicate entry with key \"vehicle\""),
+            e.starts_with("bad.yaml: line 3 column 1: ")
+                && e.contains("duplicate mapping key `vehicle`"),
             "{e}"
         );
         let forms = crate::config::DEFAULT_TRACK_FORMS;
@@ -380,59 +402,40 @@ mod tests {
             .unwrap_err()
             .to_string();
         let key = entry.trim().split(':').next().unwrap();
+        // The repeat is the line after `end`'s.
+        let line = forms[..end].lines().count() + 1;
         assert!(
-            e.starts_with("forms.yaml: line ")
-                && e.contains(".support_parameters: duplicate entry with key")
-                && e.contains(key),
+            e.starts_with(&format!("forms.yaml: line {line} column "))
+                && e.contains(&format!("duplicate mapping key `{key}`")),
             "{e}"
         );
         // The same text without the repeat loads.
         assert!(library::TrackFormLibrary::parse("forms.yaml", forms).is_ok());
     }
 
-    /// The built-in copies are parsed without the duplicate-key pass at run time: here they
-    /// pass it (and are the libraries the user-file path loads from the same text), and the
-    /// pass does catch a key repeated in one of them.
+    /// The built-in copies load through the same parser as a user's file, and a key repeated
+    /// in one of them would be refused.
     #[test]
-    fn builtin_copies_have_no_duplicate_keys() {
-        let copies = [
-            ("config/vehicles.yaml", DEFAULT_VEHICLES),
-            ("config/track_forms.yaml", DEFAULT_TRACK_FORMS),
-            ("config/analysis.yaml", DEFAULT_ANALYSIS),
-        ];
-        for (file, text) in copies {
-            if let Err(e) = parse_yaml::<serde_yaml::Value>(file, text) {
-                panic!("{e}");
-            }
-        }
-        let checked = Libraries {
-            vehicles: library::VehicleLibrary::parse("v", DEFAULT_VEHICLES).unwrap(),
-            track_forms: library::TrackFormLibrary::parse("t", DEFAULT_TRACK_FORMS).unwrap(),
-            analysis: Analysis::parse("a", DEFAULT_ANALYSIS).unwrap(),
-        };
+    fn builtin_copies_refuse_a_repeated_key() {
         let builtin = libs();
-        assert_eq!(
-            format!("{:?}", checked.vehicles),
-            format!("{:?}", builtin.vehicles)
-        );
-        assert_eq!(
-            format!("{:?}", checked.track_forms),
-            format!("{:?}", builtin.track_forms)
-        );
-        assert_eq!(
-            format!("{:?}", checked.analysis),
-            format!("{:?}", builtin.analysis)
-        );
-        // The pass is not vacuous on these texts: the first line repeated is refused.
-        let first = DEFAULT_ANALYSIS
+        assert!(!builtin.vehicles.vehicles.is_empty() && !builtin.track_forms.forms.is_empty());
+        // The first key with a value, repeated on the next line.
+        let (i, first) = DEFAULT_ANALYSIS
             .lines()
-            .find(|l| !l.starts_with('#') && !l.trim().is_empty() && !l.starts_with(' '))
-            .expect("a top-level key");
-        let doubled = format!("{first}\n{DEFAULT_ANALYSIS}");
-        let e = parse_yaml::<serde_yaml::Value>("a", &doubled)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("duplicate entry"), "{e}");
+            .enumerate()
+            .find(|(_, l)| l.starts_with("  ") && l.contains(": ") && !l.trim().starts_with('#'))
+            .expect("a key with a value");
+        let mut lines: Vec<&str> = DEFAULT_ANALYSIS.lines().collect();
+        lines.insert(i + 1, first);
+        let doubled = lines.join("\n");
+        let e = Analysis::parse("a", &doubled).unwrap_err().to_string();
+        let key = first.trim().split(':').next().unwrap();
+        let column = first.len() - first.trim_start().len() + 1;
+        assert!(
+            e.starts_with(&format!("a: line {} column {column}: ", i + 2))
+                && e.contains(&format!("duplicate mapping key `{key}`")),
+            "{e}"
+        );
     }
 
     #[test]
@@ -492,10 +495,10 @@ mod tests {
         assert_eq!(l.sections[1].friction_coefficient, 0.5);
         // metro_b copied inline without its description.
         let lib = libs();
-        let all: serde_yaml::Value = serde_yaml::from_str(DEFAULT_VEHICLES).unwrap();
+        let all: crate::yaml::Value = crate::yaml::from_str(DEFAULT_VEHICLES).unwrap();
         let mut v = all["metro_b"].clone();
-        v.as_mapping_mut().unwrap().remove("description");
-        let mut text = serde_yaml::to_string(&v).unwrap();
+        v.as_object_mut().unwrap().remove("description");
+        let mut text = crate::yaml::to_string(&v).unwrap();
         text = text.lines().map(|l| format!("  {l}\n")).collect::<String>();
         let inline = GOOD.replace("vehicle: metro_b\n", &format!("vehicle:\n{text}"));
         let l = Line::parse("l.yaml", &inline, &lib).unwrap();

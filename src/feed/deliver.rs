@@ -86,7 +86,7 @@ pub fn load_endpoints(path: &Path) -> Result<Vec<Endpoint>, WebhooksError> {
         message,
     };
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    let raw: RawFile = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+    let raw: RawFile = crate::yaml::from_str(&text).map_err(|e| err(crate::yaml::one_line(&e)))?;
     let mut out: Vec<Endpoint> = Vec::new();
     for (i, e) in raw.webhooks.into_iter().enumerate() {
         let place = format!("webhooks[{i}] ({})", e.name);

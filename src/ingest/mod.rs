@@ -602,9 +602,18 @@ fn bag_directory_files(dir: &Path, ctx: &mut Ctx) -> Result<Vec<(PathBuf, Storag
         path: yaml_path.clone(),
         detail: one_line(&detail),
     };
+    let size = std::fs::metadata(&yaml_path)
+        .map_err(|e| meta_err(e.to_string()))?
+        .len();
+    if size > crate::yaml::MAX_DOCUMENT_BYTES as u64 {
+        return Err(meta_err(format!(
+            "{size} bytes, larger than the {} MiB a metadata.yaml may have",
+            crate::yaml::MAX_DOCUMENT_BYTES >> 20
+        )));
+    }
     let text = std::fs::read_to_string(&yaml_path).map_err(|e| meta_err(e.to_string()))?;
-    let doc: serde_yaml::Value =
-        serde_yaml::from_str(&text).map_err(|e| meta_err(format!("not YAML: {e}")))?;
+    let doc: crate::yaml::Value = crate::yaml::from_str(&text)
+        .map_err(|e| meta_err(format!("not YAML: {}", crate::yaml::one_line(&e))))?;
     let info = doc
         .get("rosbag2_bagfile_information")
         .ok_or_else(|| meta_err("no key rosbag2_bagfile_information".into()))?;
@@ -640,7 +649,7 @@ fn bag_directory_files(dir: &Path, ctx: &mut Ctx) -> Result<Vec<(PathBuf, Storag
     }
     let paths = info
         .get("relative_file_paths")
-        .and_then(|v| v.as_sequence())
+        .and_then(|v| v.as_array())
         .ok_or_else(|| meta_err("no list relative_file_paths".into()))?;
     let mut out = Vec::new();
     for p in paths {

@@ -115,7 +115,7 @@ impl Default for RecordParams {
 
 /// The maintenance feed (`src/feed/`): the store written before anything is published,
 /// and, optionally, webhook delivery and the HTTP API in the node's process.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FeedParams {
     /// The store: `sqlite:PATH`, a path, or `postgres://...`; "" = no feed.
@@ -213,30 +213,28 @@ impl NodeParams {
             file: file.to_string(),
             message,
         };
-        let doc: serde_yaml::Value =
-            serde_yaml::from_str(text).map_err(|e| err(format!("not YAML: {e}")))?;
-        let nodes = doc.as_mapping().ok_or_else(|| {
+        let doc: crate::yaml::Value = crate::yaml::from_str(text)
+            .map_err(|e| err(format!("not YAML: {}", crate::yaml::one_line(&e))))?;
+        let nodes = doc.as_object().ok_or_else(|| {
             err(
                 "expected a mapping of node names to `ros__parameters` (ROS 2 parameters file)"
                     .into(),
             )
         })?;
         let own = nodes.iter().find(|(k, _)| {
-            k.as_str().is_some_and(|k| {
-                k == "/**" || k.trim_start_matches('/').rsplit('/').next() == Some(NODE_NAME)
-            })
+            k.as_str() == "/**" || k.trim_start_matches('/').rsplit('/').next() == Some(NODE_NAME)
         });
         let Some((key, section)) = own else {
             return Err(err(format!(
                 "no section for node `{NODE_NAME}` (expected `{NODE_NAME}:` or `/**:` with `ros__parameters:`)"
             )));
         };
-        let key = key.as_str().unwrap_or_default().to_string();
+        let key = key.to_string();
         let params = section
-            .as_mapping()
+            .as_object()
             .and_then(|m| m.get("ros__parameters"))
             .ok_or_else(|| err(format!("`{key}`: expected a `ros__parameters:` mapping")))?;
-        let p: NodeParams = serde_yaml::from_value(params.clone())
+        let p: NodeParams = serde_json::from_value(params.clone())
             .map_err(|e| err(format!("`{key}.ros__parameters`: {e}")))?;
         p.validate()
             .map_err(|m| err(format!("`{key}.ros__parameters`: {m}")))?;
@@ -355,6 +353,7 @@ impl NodeParams {
             mode_cache: &'a str,
             diagnostics_period_s: f64,
             log_level: &'a str,
+            feed: &'a FeedParams,
         }
         #[derive(serde::Serialize)]
         struct QosMirror {
@@ -386,8 +385,9 @@ impl NodeParams {
             mode_cache: &self.mode_cache,
             diagnostics_period_s: self.diagnostics_period_s,
             log_level: &self.log_level,
+            feed: &self.feed,
         };
-        let v = serde_yaml::to_value(&m).unwrap_or(serde_yaml::Value::Null);
+        let v = serde_json::to_value(&m).unwrap_or(crate::yaml::Value::Null);
         let mut out = Vec::new();
         flatten("", &v, &mut out);
         out.sort_by(|a, b| a.0.cmp(&b.0));
@@ -414,12 +414,11 @@ pub enum ParamValue {
     String(String),
 }
 
-fn flatten(prefix: &str, v: &serde_yaml::Value, out: &mut Vec<(String, ParamValue)>) {
-    use serde_yaml::Value;
+fn flatten(prefix: &str, v: &crate::yaml::Value, out: &mut Vec<(String, ParamValue)>) {
+    use crate::yaml::Value;
     let value = match v {
-        Value::Mapping(m) => {
+        Value::Object(m) => {
             for (k, v) in m {
-                let k = k.as_str().unwrap_or_default();
                 let name = if prefix.is_empty() {
                     k.to_string()
                 } else {
@@ -533,6 +532,28 @@ mod tests {
         assert_eq!(get("record.max_size_mb"), Some(ParamValue::Double(1024.0)));
         assert_eq!(get("line"), Some(ParamValue::String("l.yaml".into())));
         assert!(f.windows(2).all(|w| w[0].0 < w[1].0), "sorted, unique");
-        assert_eq!(f.len(), 22, "{f:?}");
+        // Every parameter, and only those, that the shipped parameters file sets.
+        fn leaves(prefix: &str, v: &crate::yaml::Value, out: &mut Vec<String>) {
+            match v.as_object() {
+                Some(m) => m.iter().for_each(|(k, v)| {
+                    let name = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    leaves(&name, v, out)
+                }),
+                None => out.push(prefix.to_string()),
+            }
+        }
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/params.yaml"))
+                .unwrap();
+        let doc: crate::yaml::Value = crate::yaml::from_str(&text).unwrap();
+        let mut shipped = Vec::new();
+        leaves("", &doc["corrmon"]["ros__parameters"], &mut shipped);
+        shipped.sort();
+        let names: Vec<String> = f.iter().map(|(k, _)| k.clone()).collect();
+        assert_eq!(names, shipped);
     }
 }

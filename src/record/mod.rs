@@ -560,7 +560,7 @@ impl Recorder {
             ros_distro: "jazzy".into(),
         };
         // Serializing plain structs of strings and integers cannot fail.
-        serde_yaml::to_string(&meta).unwrap_or_default()
+        crate::yaml::to_string(&meta).unwrap_or_default()
     }
 }
 
@@ -627,7 +627,7 @@ durability: volatile\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  l
 sec: 9223372036\n    nsec: 854775807\n  liveliness: automatic\n  liveliness_lease_duration:\n    \
 sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false";
         assert_eq!(QosProfile::default().to_rosbag2_yaml(), expected);
-        let parsed: serde_yaml::Value = serde_yaml::from_str(expected).unwrap();
+        let parsed: crate::yaml::Value = crate::yaml::from_str(expected).unwrap();
         assert_eq!(parsed[0]["deadline"]["nsec"].as_u64(), Some(854_775_807));
     }
 }

@@ -341,7 +341,7 @@ impl RotatingRecorder {
     /// `rosbag2_bagfile_information` wrapper) over `files`, as rosbag2 embeds it at a split.
     fn serialized_metadata(&self, files: &[FileStats]) -> String {
         // Serializing plain structs of strings and integers cannot fail.
-        serde_yaml::to_string(&self.bag_metadata(files)).unwrap_or_default()
+        crate::yaml::to_string(&self.bag_metadata(files)).unwrap_or_default()
     }
 
     fn bag_metadata(&self, files: &[FileStats]) -> BagMetadata {
@@ -404,7 +404,7 @@ impl RotatingRecorder {
         let file = MetadataFile {
             rosbag2_bagfile_information: self.bag_metadata(files),
         };
-        serde_yaml::to_string(&file).unwrap_or_default()
+        crate::yaml::to_string(&file).unwrap_or_default()
     }
 
     fn write_metadata_yaml(&self, files: &[FileStats]) -> Result<()> {

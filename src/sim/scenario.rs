@@ -352,7 +352,7 @@ impl Scenario {
 
     /// Parses scenario YAML and checks everything that does not need the line.
     pub fn parse(file: &str, text: &str) -> Result<Scenario, SimError> {
-        let mut s: Scenario = serde_yaml::from_str(text).map_err(|e| {
+        let mut s: Scenario = crate::yaml::from_str(text).map_err(|e| {
             let c = crate::config::yaml_error(file, e);
             SimError::Scenario {
                 file: c.file,

@@ -892,3 +892,301 @@ fn db3_with_wrong_type_on_an_input_topic() {
         )
     );
 }
+
+// ---------------------------------------------------------------- hostile and damaged input
+// (issue 22 item 5): each case names the damage, and what is still read.
+
+/// Opens `path` and reads it to the end, or returns the error of the open.
+fn try_read_all(path: &Path) -> Result<Read, IngestError> {
+    open_bag(path, &Topics::default())?;
+    Ok(read_all(path))
+}
+
+/// Without a summary, chunks whose log times go back beyond the reorder bound (the last 100
+/// messages' chunk written first) are delivered late, each message exactly once, with one
+/// warning naming the file and the two log times.
+#[test]
+fn log_time_going_back_beyond_the_reorder_bound_without_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("backwards.mcap");
+    let all = make_messages(300, 31);
+    let (early, late) = all.split_at(400);
+    let written: Written = late.iter().chain(early).cloned().collect();
+    let options = mcap::WriteOptions::new()
+        .chunk_size(Some(16 * 1024))
+        .emit_statistics(false)
+        .emit_summary_offsets(false)
+        .emit_chunk_indexes(false)
+        .emit_attachment_indexes(false)
+        .emit_metadata_indexes(false)
+        .repeat_channels(false)
+        .repeat_schemas(false);
+    write_with_mcap_crate(&path, options, &written, &input_types());
+    assert!(mcap::read::Summary::read(&std::fs::read(&path).unwrap())
+        .unwrap()
+        .is_none());
+    let read = read_all(&path);
+    assert!(read.errors.is_empty(), "{:?}", read.errors);
+    assert_eq!(sorted(as_written(&read.items)), all);
+    assert_eq!(read.warnings.len(), 1, "{:?}", read.warnings);
+    let w = &read.warnings[0];
+    assert!(
+        w.contains("backwards.mcap")
+            && w.contains("comes after one at")
+            && w.contains("no summary"),
+        "{w}"
+    );
+    assert!(!w.contains('\n'));
+}
+
+/// A broken end magic, a summary section of garbage and a chunk cut out of the file: each
+/// reported on one line naming the file, every message outside the damage delivered.
+#[test]
+fn bad_end_magic_bad_summary_and_a_missing_chunk() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.mcap");
+    let all = sorted(record_in_order(&good, 400, 2000, 32));
+    let bytes = std::fs::read(&good).unwrap();
+    let footer = mcap::read::footer(&bytes).unwrap();
+    let chunks = chunk_contents(&bytes);
+    assert!(chunks.len() >= 4, "{} chunks", chunks.len());
+
+    // End magic overwritten: no footer to trust, the file is read from the front.
+    let mut b = bytes.clone();
+    let n = b.len();
+    b[n - 8..].copy_from_slice(b"NOTMAGIC");
+    let path = dir.path().join("bad_end_magic.mcap");
+    std::fs::write(&path, &b).unwrap();
+    let read = try_read_all(&path).unwrap();
+    assert_eq!(as_written(&read.items), all, "every message still read");
+    let said: Vec<String> = read
+        .errors
+        .iter()
+        .map(one_line)
+        .chain(read.warnings.iter().cloned())
+        .collect();
+    assert!(
+        said.iter()
+            .any(|s| s.contains("bad_end_magic.mcap") && s.contains("magic")),
+        "{said:?}"
+    );
+
+    // The summary section overwritten with bytes that are no records.
+    let mut b = bytes.clone();
+    let start = footer.summary_start as usize;
+    let end = n - 8 - 29;
+    for (i, x) in b[start..end].iter_mut().enumerate() {
+        *x = 0xA5 ^ (i as u8);
+    }
+    let path = dir.path().join("bad_summary.mcap");
+    std::fs::write(&path, &b).unwrap();
+    let read = try_read_all(&path).unwrap();
+    assert_eq!(as_written(&read.items), all, "the data section is intact");
+    let said: Vec<String> = read
+        .errors
+        .iter()
+        .map(one_line)
+        .chain(read.warnings.iter().cloned())
+        .collect();
+    assert!(
+        said.iter()
+            .any(|s| s.contains("bad_summary.mcap") && s.contains("summary")),
+        "{said:?}"
+    );
+
+    // The second chunk's record cut out (the summary still lists it).
+    let (c, lost) = &chunks[1];
+    let (s, e) = (
+        c.chunk_start_offset as usize,
+        (c.chunk_start_offset + c.chunk_length) as usize,
+    );
+    let b: Vec<u8> = bytes[..s].iter().chain(&bytes[e..]).copied().collect();
+    let path = dir.path().join("missing_chunk.mcap");
+    std::fs::write(&path, &b).unwrap();
+    let read = try_read_all(&path).unwrap();
+    assert_eq!(as_written(&read.items), without_chunk(&all, lost));
+    let said: Vec<String> = read
+        .errors
+        .iter()
+        .map(one_line)
+        .chain(read.warnings.iter().cloned())
+        .collect();
+    assert!(
+        said.iter().any(|s| s.contains("missing_chunk.mcap")),
+        "{said:?}"
+    );
+}
+
+/// A message whose channel id no Channel record defines: one error with the id and the
+/// offset, the messages around it delivered.
+#[test]
+fn a_message_on_an_unknown_channel_id() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("unknown_channel.mcap");
+    let all = make_messages(40, 33);
+    write_with_mcap_crate(
+        &path,
+        mcap::WriteOptions::new()
+            .compression(None)
+            .use_chunks(false),
+        &all,
+        &input_types(),
+    );
+    let mut bytes = std::fs::read(&path).unwrap();
+    // Message record: opcode, length (8), channel id (2), sequence (4), log time (8), ...
+    let victim = &all[21];
+    let key: Vec<u8> = victim
+        .0
+        .to_le_bytes()
+        .iter()
+        .chain(&victim.0.to_le_bytes())
+        .copied()
+        .collect();
+    let at = bytes
+        .windows(key.len())
+        .position(|w| w == key.as_slice())
+        .expect("the message's times in the file");
+    bytes[at - 6..at - 4].copy_from_slice(&999u16.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    let read = read_all(&path);
+    let expected: Written = all.iter().filter(|m| m.0 != victim.0).cloned().collect();
+    assert_eq!(as_written(&read.items), expected);
+    let said: Vec<String> = read
+        .errors
+        .iter()
+        .map(one_line)
+        .chain(read.warnings.iter().cloned())
+        .collect();
+    assert_eq!(said.len(), 1, "{said:?}");
+    assert!(
+        said[0].contains("unknown_channel.mcap") && said[0].contains("999"),
+        "{said:?}"
+    );
+}
+
+/// A rosbag2 directory of two MCAP split files, with the given metadata.yaml text.
+fn split_bag(dir: &Path, metadata: &str) -> (std::path::PathBuf, Written) {
+    let bag = dir.join("split_bag");
+    std::fs::create_dir(&bag).unwrap();
+    let all = make_messages(100, 34);
+    let (first, second) = all.split_at(100);
+    for (i, part) in [first, second].into_iter().enumerate() {
+        write_with_mcap_crate(
+            &bag.join(format!("split_bag_{i}.mcap")),
+            mcap::WriteOptions::new(),
+            &part.to_vec(),
+            &input_types(),
+        );
+    }
+    std::fs::write(bag.join("metadata.yaml"), metadata).unwrap();
+    (bag, all)
+}
+
+const METADATA: &str = "rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n  \
+compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n    - split_bag_0.mcap\n    - split_bag_1.mcap\n";
+
+/// metadata.yaml that is not YAML, that names a storage or a compression corrmon does not
+/// read, or that lists a split file that is not there.
+#[test]
+fn bad_metadata_unsupported_storage_or_compression_and_a_missing_split_file() {
+    let cases = [
+        (
+            "not YAML",
+            "rosbag2_bagfile_information: [\n  version: 9\n",
+            "metadata.yaml",
+        ),
+        ("not a mapping", "- 1\n- 2\n", "rosbag2_bagfile_information"),
+        (
+            "unknown storage",
+            &METADATA.replace("storage_identifier: mcap", "storage_identifier: parquet"),
+            "storage_identifier \"parquet\"",
+        ),
+        (
+            "compressed files",
+            &METADATA.replace("compression_mode: \"\"", "compression_mode: FILE"),
+            "compression_mode \"FILE\"",
+        ),
+        (
+            "a .nan in it",
+            &METADATA.replace("version: 9", "version: .nan"),
+            "metadata.yaml",
+        ),
+    ];
+    for (what, text, needle) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let (bag, _) = split_bag(dir.path(), text);
+        let e = open_bag(&bag, &Topics::default())
+            .err()
+            .unwrap_or_else(|| panic!("{what}: opened"));
+        let line = one_line(&e);
+        assert!(
+            e.is_damage() || matches!(e, IngestError::Unsupported { .. }),
+            "{what}: {line}"
+        );
+        assert!(line.contains(needle), "{what}: {line}");
+        assert!(line.contains("split_bag"), "{what}: {line}");
+    }
+    // A split file listed but missing: the first file is read, then one error names the other.
+    let dir = tempfile::tempdir().unwrap();
+    let (bag, all) = split_bag(dir.path(), METADATA);
+    std::fs::remove_file(bag.join("split_bag_1.mcap")).unwrap();
+    let read = match try_read_all(&bag) {
+        Ok(r) => r,
+        Err(e) => panic!("{}", one_line(&e)),
+    };
+    assert_eq!(as_written(&read.items), all[..100].to_vec());
+    assert_eq!(read.errors.len(), 1, "{:?}", read.errors);
+    assert!(
+        one_line(&read.errors[0]).contains("split_bag_1.mcap"),
+        "{}",
+        read.errors[0]
+    );
+}
+
+/// A `.db3` with bytes overwritten in its pages, and one cut in half: errors naming the file,
+/// no panic, and what sqlite can still read is delivered in order.
+#[test]
+fn corrupt_db3_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(35);
+    let mut rows: Vec<(i64, i64, Vec<u8>)> = Vec::new();
+    for i in 0..2000i64 {
+        let ts = T0 as i64 + i * 1000;
+        rows.push((1, ts, msg::encode(&accel(&mut rng, ts as u64, 64)).unwrap()));
+    }
+    let row_refs: Vec<(i64, i64, &[u8])> = rows
+        .iter()
+        .map(|(a, b, c)| (*a, *b, c.as_slice()))
+        .collect();
+    let good = dir.path().join("good.db3");
+    make_db3(&good, &[(1, ACCEL, AccelChunk::TYPE_NAME)], &row_refs);
+    let bytes = std::fs::read(&good).unwrap();
+    let n = bytes.len();
+    let mut flipped = bytes.clone();
+    for x in &mut flipped[n / 2..n / 2 + 4096] {
+        *x ^= 0x5A;
+    }
+    let cases = [
+        ("flipped.db3", flipped),
+        ("cut.db3", bytes[..n / 2].to_vec()),
+    ];
+    for (name, b) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, &b).unwrap();
+        let read = match try_read_all(&path) {
+            Ok(r) => r,
+            Err(e) => {
+                let line = one_line(&e);
+                assert!(line.contains(name) && e.is_damage(), "{line}");
+                continue;
+            }
+        };
+        assert!(!read.errors.is_empty(), "{name}: damage not reported");
+        for e in &read.errors {
+            assert!(one_line(e).contains(name), "{e}");
+        }
+        let got = as_written(&read.items);
+        assert!(got.windows(2).all(|w| w[0].0 <= w[1].0), "{name}: in order");
+        assert!(got.len() < rows.len(), "{name}");
+    }
+}

@@ -179,7 +179,7 @@ fn check_rosbag2_layout(compression: Option<mcap::Compression>, compression_name
             _ => None,
         })
         .expect("rosbag2 metadata record");
-    let yaml: serde_yaml::Value = serde_yaml::from_str(&meta["serialized_metadata"]).unwrap();
+    let yaml: corrmon::yaml::Value = corrmon::yaml::from_str(&meta["serialized_metadata"]).unwrap();
     assert_eq!(yaml["version"].as_u64(), Some(9));
     assert_eq!(yaml["storage_identifier"].as_str(), Some("mcap"));
     assert_eq!(yaml["message_count"].as_u64(), Some(4));
@@ -189,7 +189,7 @@ fn check_rosbag2_layout(compression: Option<mcap::Compression>, compression_name
     );
     assert_eq!(yaml["duration"]["nanoseconds"].as_u64(), Some(10));
     assert_eq!(yaml["relative_file_paths"][0].as_str(), Some("run.mcap"));
-    let topics = yaml["topics_with_message_count"].as_sequence().unwrap();
+    let topics = yaml["topics_with_message_count"].as_array().unwrap();
     let counts: BTreeMap<&str, u64> = topics
         .iter()
         .map(|t| {

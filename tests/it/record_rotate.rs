@@ -1,6 +1,6 @@
 //! Rotating recorder: a bag directory split by size and by log-time duration is read back file
 //! by file with the `mcap` crate's own reader (an independent parser) and its `metadata.yaml`
-//! with serde_yaml; copies of the directory taken while the recorder is still open (what a
+//! with corrmon::yaml (serde-saphyr); copies of the directory taken while the recorder is still open (what a
 //! `kill -9` leaves on disk) are read with `corrmon::ingest`, the repository's recovering reader.
 
 use std::collections::BTreeMap;
@@ -168,7 +168,7 @@ struct FileRead {
     /// Topic -> offered_qos_profiles of its channel.
     channels: BTreeMap<String, String>,
     /// The `rosbag2` metadata record's `serialized_metadata`, parsed.
-    embedded: serde_yaml::Value,
+    embedded: corrmon::yaml::Value,
     /// Bytes before the summary section (the data section's end).
     data_bytes: u64,
 }
@@ -202,7 +202,8 @@ fn read_file(path: &Path) -> FileRead {
                 data.to_vec(),
             )),
             Record::Metadata(m) if m.name == "rosbag2" => {
-                embedded = Some(serde_yaml::from_str(&m.metadata["serialized_metadata"]).unwrap());
+                embedded =
+                    Some(corrmon::yaml::from_str(&m.metadata["serialized_metadata"]).unwrap());
             }
             _ => {}
         }
@@ -233,7 +234,7 @@ fn file_names(files: &[PathBuf]) -> Vec<String> {
         .collect()
 }
 
-fn ns(v: &serde_yaml::Value) -> u64 {
+fn ns(v: &corrmon::yaml::Value) -> u64 {
     v.as_u64().unwrap()
 }
 
@@ -318,7 +319,7 @@ fn rotating_recording_splits_by_size_and_duration_losing_and_duplicating_nothing
         }
         // The embedded rosbag2 metadata lists the files up to this one.
         let listed: Vec<String> = r.embedded["relative_file_paths"]
-            .as_sequence()
+            .as_array()
             .unwrap()
             .iter()
             .map(|v| v.as_str().unwrap().to_string())
@@ -332,7 +333,7 @@ fn rotating_recording_splits_by_size_and_duration_losing_and_duplicating_nothing
 
     // metadata.yaml: rosbag2's layout, counts and times from the files themselves.
     let text = std::fs::read_to_string(dir.join("metadata.yaml")).unwrap();
-    let doc: serde_yaml::Value = serde_yaml::from_str(&text).unwrap();
+    let doc: corrmon::yaml::Value = corrmon::yaml::from_str(&text).unwrap();
     let info = &doc["rosbag2_bagfile_information"];
     assert_eq!(info["version"].as_u64(), Some(9));
     assert_eq!(info["storage_identifier"].as_str(), Some("mcap"));
@@ -345,13 +346,13 @@ fn rotating_recording_splits_by_size_and_duration_losing_and_duplicating_nothing
     );
     assert_eq!(ns(&info["duration"]["nanoseconds"]), last_log - first_log);
     let listed: Vec<&str> = info["relative_file_paths"]
-        .as_sequence()
+        .as_array()
         .unwrap()
         .iter()
         .map(|v| v.as_str().unwrap())
         .collect();
     assert_eq!(listed, names);
-    let meta_files = info["files"].as_sequence().unwrap();
+    let meta_files = info["files"].as_array().unwrap();
     assert_eq!(meta_files.len(), reads.len());
     for (f, r) in meta_files.iter().zip(&reads) {
         let start = r.messages.iter().map(|m| m.1).min().unwrap();
@@ -360,7 +361,7 @@ fn rotating_recording_splits_by_size_and_duration_losing_and_duplicating_nothing
         assert_eq!(ns(&f["starting_time"]["nanoseconds_since_epoch"]), start);
         assert_eq!(ns(&f["duration"]["nanoseconds"]), end - start);
     }
-    let topics = info["topics_with_message_count"].as_sequence().unwrap();
+    let topics = info["topics_with_message_count"].as_array().unwrap();
     assert_eq!(topics.len(), 3);
     for t in topics {
         let meta = &t["topic_metadata"];

@@ -15,6 +15,7 @@ can run); the checker itself is validated on a file written by mcap-ros2-support
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections import Counter
@@ -35,7 +36,8 @@ INPUT_TOPICS = {
     "/corrmon/accel": "corrmon_msgs/msg/AccelChunk",
     "/corrmon/position": "corrmon_msgs/msg/TrackPosition",
 }
-KNOWN_TYPES = set(msgkit.ALL_TYPES)
+# foxglove_msgs/msg/GeoJSON: the Map panel's type (schema from foxglove_msgs, in the file).
+KNOWN_TYPES = set(msgkit.ALL_TYPES) | {"foxglove_msgs/msg/GeoJSON"}
 
 
 @dataclass
@@ -101,6 +103,11 @@ def _check_values(topic: str, typename: str, v: dict) -> None:
             assert np.all(np.isfinite(psd)) and np.all(
                 psd >= 0
             ), f"{where}: {k} not finite and >= 0"
+    elif typename == "foxglove_msgs/msg/GeoJSON":
+        doc = json.loads(v["geojson"])
+        assert doc["type"] == "FeatureCollection", f"{where}: {doc['type']}"
+        for feature in doc["features"]:
+            assert feature["type"] == "Feature" and feature["geometry"]["type"], where
     elif typename == "diagnostic_msgs/msg/DiagnosticArray":
         for status in v["status"]:
             assert status["level"] in (0, 1, 2, 3), f"{where}: status level {status['level']}"
