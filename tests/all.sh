@@ -121,7 +121,7 @@ echo "$("$VENV/bin/python" --version), $(command -v rosidl || echo 'rosidl: miss
 
 check "cargo fmt --check" cargo fmt --check
 check "cargo clippy --release --all-targets -- -D warnings" cargo clippy --release --all-targets -- -D warnings
-check "cargo test --release" cargo test --release
+check "cargo test --release" cargo test --release --no-fail-fast
 
 replay_mcap() {
     if [ -n "${CORRMON_RUN_MCAP:-}" ]; then

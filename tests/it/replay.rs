@@ -212,7 +212,13 @@ fn demo_run_is_judged_right_against_its_hidden_truth() {
         std::fs::read(tmp.path().join("out2/alerts.jsonl")).unwrap()
     );
     assert_eq!(ids(&o3), ids(&o2));
-    for f in ["sections.jsonl", "alerts.jsonl", "report.md", "run.mcap"] {
+    for f in [
+        "sections.jsonl",
+        "alerts.jsonl",
+        "report.md",
+        "report.html",
+        "run.mcap",
+    ] {
         assert!(
             std::fs::read(out.join(f)).unwrap()
                 == std::fs::read(tmp.path().join("out2").join(f)).unwrap(),
@@ -226,7 +232,13 @@ fn demo_run_is_judged_right_against_its_hidden_truth() {
     names.sort();
     assert_eq!(
         names,
-        ["alerts.jsonl", "report.md", "run.mcap", "sections.jsonl"]
+        [
+            "alerts.jsonl",
+            "report.html",
+            "report.md",
+            "run.mcap",
+            "sections.jsonl"
+        ]
     );
 }
 
