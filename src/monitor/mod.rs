@@ -376,9 +376,12 @@ impl Monitor {
         }
     }
 
+    /// Publishes a warning as one line (it may quote the input's strings, e.g. a sensor id
+    /// with a line break: fuzz mcap_replay).
     fn warn(&mut self, w: String) {
         self.warnings += 1;
-        self.events.push_back(Event::Warning(w));
+        self.events
+            .push_back(Event::Warning(crate::ingest::one_line(&w)));
     }
 
     fn dispatch(&mut self, p: Passage) {

@@ -100,7 +100,9 @@ fn monitor_over(path: &Path) -> (usize, Vec<String>, Vec<corrmon::monitor::Secti
     let mut reader = open_bag(path, &Topics::default()).unwrap();
     let mut messages = 0;
     while let Some(item) = reader.next_item() {
-        let r = item.unwrap();
+        // Damage reported as error items is the reader's subject (`read` above); the monitor
+        // gets what is readable.
+        let Ok(r) = item else { continue };
         messages += 1;
         let input = match r.frame {
             Frame::Accel(c) => Input::Accel(c),
@@ -150,4 +152,19 @@ fn segments_far_apart_in_time_densify_only_near_each() {
     assert!(records
         .iter()
         .all(|r| r.error.as_deref().is_some_and(|e| e.contains("samples"))));
+}
+
+/// A sensor id holding a line break and a control character (fuzz mcap_replay): the monitor's
+/// warning that quotes it ("wheelset 101 is outside 1..=4") is one line, the id escaped.
+#[test]
+fn a_sensor_id_with_a_line_break_is_quoted_on_one_line() {
+    let (messages, warnings, _) =
+        monitor_over(&data("mcap_replay", "sensor_id_with_a_line_break.mcap"));
+    assert!(messages > 0);
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("is outside 1..=4 of vehicle `metro_b`; sensor ignored")),
+        "{warnings:?}"
+    );
 }
