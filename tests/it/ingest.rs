@@ -339,13 +339,11 @@ fn rosbag2_directory_with_two_split_files_in_rosbag2_default_layout() {
     );
 }
 
-#[test]
-fn bag_without_summary_section_reads_fully_without_error() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("nosummary.mcap");
-    let all = make_messages(300, 12);
+/// Writes `msgs` with the crate's writer in chunks of `chunk_size` bytes and no summary
+/// section (a recording cut off before its end), and checks that there is none.
+fn write_without_summary(path: &Path, chunk_size: u64, msgs: &Written) {
     let options = mcap::WriteOptions::new()
-        .chunk_size(Some(32 * 1024))
+        .chunk_size(Some(chunk_size))
         .emit_statistics(false)
         .emit_summary_offsets(false)
         .emit_chunk_indexes(false)
@@ -353,10 +351,18 @@ fn bag_without_summary_section_reads_fully_without_error() {
         .emit_metadata_indexes(false)
         .repeat_channels(false)
         .repeat_schemas(false);
-    write_with_mcap_crate(&path, options, &all, &input_types());
-    assert!(mcap::read::Summary::read(&std::fs::read(&path).unwrap())
+    write_with_mcap_crate(path, options, msgs, &input_types());
+    assert!(mcap::read::Summary::read(&std::fs::read(path).unwrap())
         .unwrap()
         .is_none());
+}
+
+#[test]
+fn bag_without_summary_section_reads_fully_without_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nosummary.mcap");
+    let all = make_messages(300, 12);
+    write_without_summary(&path, 32 * 1024, &all);
     let read = read_all(&path);
     assert!(read.errors.is_empty(), "{:?}", read.errors);
     assert!(read.warnings.is_empty(), "{:?}", read.warnings);
@@ -896,6 +902,15 @@ fn db3_with_wrong_type_on_an_input_topic() {
 // ---------------------------------------------------------------- hostile and damaged input
 // (issue 22 item 5): each case names the damage, and what is still read.
 
+/// Everything a read reported: its errors (each one line) and its warnings.
+fn reported(read: &Read) -> Vec<String> {
+    read.errors
+        .iter()
+        .map(one_line)
+        .chain(read.warnings.iter().cloned())
+        .collect()
+}
+
 /// Opens `path` and reads it to the end, or returns the error of the open.
 fn try_read_all(path: &Path) -> Result<Read, IngestError> {
     open_bag(path, &Topics::default())?;
@@ -912,19 +927,7 @@ fn log_time_going_back_beyond_the_reorder_bound_without_summary() {
     let all = make_messages(300, 31);
     let (early, late) = all.split_at(400);
     let written: Written = late.iter().chain(early).cloned().collect();
-    let options = mcap::WriteOptions::new()
-        .chunk_size(Some(16 * 1024))
-        .emit_statistics(false)
-        .emit_summary_offsets(false)
-        .emit_chunk_indexes(false)
-        .emit_attachment_indexes(false)
-        .emit_metadata_indexes(false)
-        .repeat_channels(false)
-        .repeat_schemas(false);
-    write_with_mcap_crate(&path, options, &written, &input_types());
-    assert!(mcap::read::Summary::read(&std::fs::read(&path).unwrap())
-        .unwrap()
-        .is_none());
+    write_without_summary(&path, 16 * 1024, &written);
     let read = read_all(&path);
     assert!(read.errors.is_empty(), "{:?}", read.errors);
     assert_eq!(sorted(as_written(&read.items)), all);
@@ -959,12 +962,7 @@ fn bad_end_magic_bad_summary_and_a_missing_chunk() {
     std::fs::write(&path, &b).unwrap();
     let read = try_read_all(&path).unwrap();
     assert_eq!(as_written(&read.items), all, "every message still read");
-    let said: Vec<String> = read
-        .errors
-        .iter()
-        .map(one_line)
-        .chain(read.warnings.iter().cloned())
-        .collect();
+    let said = reported(&read);
     assert!(
         said.iter()
             .any(|s| s.contains("bad_end_magic.mcap") && s.contains("magic")),
@@ -982,12 +980,7 @@ fn bad_end_magic_bad_summary_and_a_missing_chunk() {
     std::fs::write(&path, &b).unwrap();
     let read = try_read_all(&path).unwrap();
     assert_eq!(as_written(&read.items), all, "the data section is intact");
-    let said: Vec<String> = read
-        .errors
-        .iter()
-        .map(one_line)
-        .chain(read.warnings.iter().cloned())
-        .collect();
+    let said = reported(&read);
     assert!(
         said.iter()
             .any(|s| s.contains("bad_summary.mcap") && s.contains("summary")),
@@ -1005,12 +998,7 @@ fn bad_end_magic_bad_summary_and_a_missing_chunk() {
     std::fs::write(&path, &b).unwrap();
     let read = try_read_all(&path).unwrap();
     assert_eq!(as_written(&read.items), without_chunk(&all, lost));
-    let said: Vec<String> = read
-        .errors
-        .iter()
-        .map(one_line)
-        .chain(read.warnings.iter().cloned())
-        .collect();
+    let said = reported(&read);
     assert!(
         said.iter().any(|s| s.contains("missing_chunk.mcap")),
         "{said:?}"
@@ -1051,12 +1039,7 @@ fn a_message_on_an_unknown_channel_id() {
     let read = read_all(&path);
     let expected: Written = all.iter().filter(|m| m.0 != victim.0).cloned().collect();
     assert_eq!(as_written(&read.items), expected);
-    let said: Vec<String> = read
-        .errors
-        .iter()
-        .map(one_line)
-        .chain(read.warnings.iter().cloned())
-        .collect();
+    let said = reported(&read);
     assert_eq!(said.len(), 1, "{said:?}");
     assert!(
         said[0].contains("unknown_channel.mcap") && said[0].contains("999"),
